@@ -1,0 +1,5 @@
+add_library(guidance_geometry camera.cpp polygon.cpp)
+add_library(guidance::geometry ALIAS guidance_geometry)
+target_include_directories(guidance_geometry PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(guidance_geometry PUBLIC Eigen3::Eigen)
+walkguide_warnings(guidance_geometry)
