@@ -1,7 +1,7 @@
 #pragma once
 // A walk-scenario/1 file (CONTRACT.md section 1) as values. Lengths in m, angles in rad
 // (files carry degrees), gray levels 0..255.
-#include "guidance/core/robot.h"
+#include "guidance/core/types.h"
 #include "guidance/geometry/camera.h"
 #include "guidance/geometry/polygon.h"
 
