@@ -2,8 +2,9 @@ add_subdirectory(files)
 add_subdirectory(render)
 
 # The true world, the step executor, evaluation and the runner that drives a guidance against them.
-add_library(sim_world geometry.cpp)
+add_library(sim_world geometry.cpp evaluate.cpp world.cpp nominal_walker.cpp result.cpp runner.cpp)
 add_library(sim::world ALIAS sim_world)
 target_include_directories(sim_world PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(sim_world PUBLIC guidance::geometry sim::files Eigen3::Eigen)
+target_link_libraries(sim_world PUBLIC guidance::core sim::files nlohmann_json::nlohmann_json Eigen3::Eigen
+                                PRIVATE sim_render Threads::Threads)
 walkguide_warnings(sim_world)

@@ -31,7 +31,7 @@ std::vector<Box3> StairBoxes(const SimObstacle& s) {
     top += st.rise;
     const double len = total - start;  // block from the start of this tread to the staircase's end
     const Eigen::Vector2d c = Eigen::Vector2d(s.x, s.y) + (start + 0.5 * len) * ex;
-    boxes.push_back({s.id, BoxPose(c.x(), c.y(), s.yaw, 0.5 * top), Eigen::Vector3d(len, s.width, top), s.gray});
+    boxes.push_back({s.id, BoxPose(c.x(), c.y(), s.yaw, 0.5 * top), Eigen::Vector3d(len, s.width, top), s.gray, true});
     start += st.depth;
   }
   return boxes;

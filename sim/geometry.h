@@ -16,6 +16,7 @@ struct Box3 {
   Eigen::Isometry3d X_WB = Eigen::Isometry3d::Identity();
   Eigen::Vector3d size = Eigen::Vector3d::Zero();  // m
   int gray = 90;
+  bool stair = false;  // a staircase's step block: its top is a tread to stand on
 };
 
 struct Cylinder3 {

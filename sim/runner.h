@@ -4,9 +4,11 @@
 // guidance-sim (as fast as it can) and guidanced (paced on its own thread).
 #include "guidance/core/robot.h"
 #include "guidance/core/snapshot.h"
+#include "guidance/core/step_source.h"
 #include "sim/files/scenario.h"
 #include "sim/result.h"
 
+#include <functional>
 #include <memory>
 #include <string>
 #include <variant>
@@ -31,9 +33,13 @@ struct RunnerOptions {
   std::string Validate() const { return {}; }
 };
 
+// Makes the step source for a run (the guidance); without one the runner uses the blind nominal walker.
+using SourceFactory =
+    std::function<std::unique_ptr<guidance::StepSource>(const Scenario&, const guidance::RobotModel&)>;
+
 class Runner {
  public:
-  Runner(Scenario scenario, guidance::RobotModel robot, RunnerOptions options = {});
+  Runner(Scenario scenario, guidance::RobotModel robot, RunnerOptions options = {}, SourceFactory factory = {});
   ~Runner();
   Runner(const Runner&) = delete;
   Runner& operator=(const Runner&) = delete;

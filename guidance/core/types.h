@@ -7,6 +7,7 @@
 
 #include <opencv2/core.hpp>
 
+#include <algorithm>
 #include <string>
 #include <vector>
 
@@ -61,11 +62,31 @@ struct StepCommand {
   Foot swing = Foot::kLeft;    // the foot that moves
   Pose2 target;                // new foothold in the current stance foot frame S_F
   double target_z = 0.0;       // m, height of the surface it lands on, in S_F
-  double clearance = 0.05;     // m, sole height over the highest point below the swing path
+  double clearance = 0.05;     // m, planned sole height over the highest obstacle below the swing path
+  // The swing trajectory the locomotion controller executes (see SwingProfile): the sole rises from
+  // its start height to swing_height over the first lift_run metres of horizontal travel, holds it,
+  // and sets down over the last lower_run metres (seed 001 Fig. 3: c, Delta_b, Delta_a).
+  double swing_height = 0.05;  // m, sole height at the top of the swing, in S_F
+  double lift_run = 0.05;      // m
+  double lower_run = 0.05;     // m
+  // Set on the last step before an obstacle to be stepped over or climbed: which map obstacle, and the
+  // planned gap (m, along the walking direction) between the new foot's toe and its near edge.
+  int approach_obstacle = -1;
+  double approach_gap = 0.0;
   std::string primitive;       // e.g. "fwd_0.30"
   double pan = 0.0, tilt = 0.0;  // rad, head angles to hold during the step
   std::string reason;          // kStand: why (no_feasible_sequence, stopped, reached_goal, ...)
 };
+
+// Sole height (S_F) of a swing that has travelled `run` metres of its horizontal length `length`,
+// from start height z0 to end height z1 (the executed profile of StepCommand).
+inline double SwingHeightAt(double run, double length, double z0, double z1, double top, double lift_run,
+                            double lower_run) {
+  const double lr = std::min(lift_run, 0.5 * length), dr = std::min(lower_run, 0.5 * length);
+  if (run <= lr) return lr > 0 ? z0 + (top - z0) * run / lr : top;
+  if (run >= length - dr) return dr > 0 ? z1 + (top - z1) * (length - run) / dr : top;
+  return top;
+}
 
 // Dead reckoning after a step: the new stance foot's pose in the old stance foot frame, as measured.
 struct Odometry {
