@@ -80,7 +80,9 @@ bool ObstaclesEqual(const SimObstacle& a, const SimObstacle& b);
 // ---- walk-robot/1 ----------------------------------------------------------------------------
 // Primitives come from an explicit "primitives" list and/or a "primitive_rule" (one object or a
 // list of them) expanded here; the cost rule is documented in docs/files.md:
-//   k = k0 + w_len (l - l_n)^2 / l_n^2 + w_lat |lateral| + w_turn |turn|   (seed 001 section 4)
+//   k = k0 l / l_n + w_len (l - l_n)^2 / l_n^2 + w_lat |lateral| + w_turn |turn|   (seed 001 section 4)
+// (lateral in m, turn in rad); per distance travelled, as seed 001 eq. (5) ranks sequences, it is
+// smallest at the nominal step length l_n.
 Loaded<guidance::RobotModel> ParseRobot(const nlohmann::json& j, std::string_view source);
 Loaded<guidance::RobotModel> LoadRobotFile(const std::filesystem::path& path);
 // The model with its primitives listed explicitly (ParseRobot gives it back, angles to 1e-12 rad).

@@ -67,6 +67,9 @@ struct Scenario {
   NoiseSettings noise;
   int max_steps = 300;
   double max_time_s = 600.0;
+  // "expect": {"outcome": ...}: the walk-result/1 outcome with which the run ends as the scenario
+  // expects (guidance-sim's exit status 0); empty (no "expect" in the file) means reached_goal.
+  std::string expect_outcome;
 };
 
 }  // namespace sim
