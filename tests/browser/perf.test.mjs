@@ -1,0 +1,131 @@
+// Dashboard performance against a real guidanced at --speed 0 (as fast as the sim can): frame rate
+// with 20 obstacles added through the API, and JS heap and WebGL object counts over >= 600 steps.
+import assert from 'node:assert/strict';
+import fs from 'node:fs';
+import path from 'node:path';
+import { after, before, test } from 'node:test';
+import { api, config, launch, openDashboard, sleep, startDaemon } from './harness.mjs';
+
+const cfg = config();
+const OPTIONS = {
+  obstacles: 20,
+  minFps: 30,
+  fpsWindowMs: 5000,
+  steps: Number(process.env.WALKGUIDE_PERF_STEPS || 600),
+  warmupSteps: 40,
+  maxHeapGrowthBytes: 3 * 1024 * 1024,
+  timeoutMs: 15 * 60 * 1000,
+};
+let daemon;
+let browser;
+let page;
+let cdp;
+const report = {};
+
+// Two goals the robot walks between, along the middle of the empty floor.
+const GOALS = [[6.0, 0.0], [0.5, 0.0]];
+
+before(async () => {
+  daemon = await startDaemon(cfg, { speed: 0, scenario: path.join(cfg.repo, 'sim/scenarios/empty-floor.json'), log: 'guidanced-perf.log' });
+  browser = await launch(cfg);
+  ({ page } = await openDashboard(browser, daemon.base));
+  cdp = await page.context().newCDPSession(page);
+  await cdp.send('HeapProfiler.enable');
+});
+
+after(async () => {
+  fs.writeFileSync(path.join(cfg.artifacts, 'dashboard-perf.json'), `${JSON.stringify(report, null, 2)}\n`);
+  if (browser) await browser.close();
+  if (daemon) await daemon.stop();
+});
+
+async function heap() {
+  await cdp.send('HeapProfiler.collectGarbage');
+  await sleep(200);
+  await cdp.send('HeapProfiler.collectGarbage');
+  const u = await cdp.send('Runtime.getHeapUsage');
+  return u.usedSize;
+}
+
+const pageState = () => page.evaluate(() => {
+  const w = window.__walkguide;
+  return { step: w.state.step, mode: w.state.mode, map: w.state.map.obstacles.length, truth: w.state.truth ? w.state.truth.obstacles.length : 0, goal: w.state.goal };
+});
+
+test(`>= ${OPTIONS.minFps} fps with ${OPTIONS.obstacles} obstacles`, async () => {
+  // Two rows of small boxes along the sides of the walking path, in the cameras' view.
+  const added = [];
+  for (let i = 0; i < OPTIONS.obstacles; i += 1) {
+    const side = i % 2 ? 1 : -1;
+    const k = Math.floor(i / 2);
+    const body = { id: `perf-${i}`, kind: 'box', x: 0.6 + 0.65 * k, y: side * (0.9 + 0.25 * (k % 3)), yaw_deg: 15 * k, length: 0.25, width: 0.25, height: 0.2, gray: 70 };
+    const r = await api(daemon.base, 'POST', 'obstacles', body);
+    assert.equal(r.status, 201, `POST obstacles ${body.id}: ${JSON.stringify(r.data)}`);
+    added.push(body.id);
+  }
+  await api(daemon.base, 'POST', 'goal', { x: GOALS[0][0], y: GOALS[0][1] });
+  await api(daemon.base, 'POST', 'start');
+  await page.waitForFunction((n) => window.__walkguide.state.truth.obstacles.length >= n, OPTIONS.obstacles, { timeout: 10000 });
+  // Let perception fill the map for a while before measuring.
+  const t0 = Date.now();
+  let s = await pageState();
+  while (s.map < OPTIONS.obstacles && Date.now() - t0 < 20000) {
+    await sleep(500);
+    s = await pageState();
+  }
+  const fps = await page.evaluate(async (ms) => {
+    const f0 = window.__walkguide.frames;
+    const t = performance.now();
+    await new Promise((r) => setTimeout(r, ms));
+    return ((window.__walkguide.frames - f0) * 1000) / (performance.now() - t);
+  }, OPTIONS.fpsWindowMs);
+  const after = await pageState();
+  report.fps = { fps: +fps.toFixed(1), mapObstacles: after.map, truthObstacles: after.truth, windowMs: OPTIONS.fpsWindowMs };
+  console.log(`fps ${fps.toFixed(1)} with ${after.map} obstacles in the map, ${after.truth} in the truth ghost`);
+  assert.ok(after.truth >= OPTIONS.obstacles, `${after.truth} true obstacles drawn`);
+  assert.ok(fps >= OPTIONS.minFps, `${fps.toFixed(1)} fps < ${OPTIONS.minFps}`);
+});
+
+test(`JS heap and WebGL object counts stay flat over ${OPTIONS.steps} steps`, async () => {
+  let goal = 0;
+  let total = 0;
+  let last = (await pageState()).step;
+  let warm = null;
+  const samples = [];
+  const t0 = Date.now();
+  let lastMove = Date.now();
+  let lastCommand = 0;
+  let commands = 0;
+  while (total < OPTIONS.warmupSteps + OPTIONS.steps) {
+    assert.ok(Date.now() - t0 < OPTIONS.timeoutMs, `only ${total} steps in ${OPTIONS.timeoutMs / 1000} s`);
+    await sleep(250);
+    const s = await pageState();
+    if (s.step > last) { total += s.step - last; lastMove = Date.now(); } else if (s.step < last) lastMove = Date.now();
+    last = s.step;
+    // At the goal (or blocked, or stuck): walk to the other one; give each command time to act.
+    if ((s.mode !== 'walking' || Date.now() - lastMove > 8000) && Date.now() - lastCommand > 2000) {
+      goal = 1 - goal;
+      await api(daemon.base, 'POST', 'goal', { x: GOALS[goal][0], y: GOALS[goal][1] });
+      await api(daemon.base, 'POST', 'start');
+      lastCommand = lastMove = Date.now();
+      commands += 1;
+    }
+    if (!warm && total >= OPTIONS.warmupSteps) {
+      warm = { steps: total, heap: await heap(), gl: await page.evaluate(() => window.__walkguide.memory()) };
+      console.log(`warm: ${JSON.stringify(warm)}`);
+    }
+    if (warm && samples.length < Math.floor((total - warm.steps) / 100)) {
+      const h = await heap();
+      samples.push({ steps: total, heap: h, gl: await page.evaluate(() => window.__walkguide.memory()) });
+      console.log(`steps ${total}: heap ${(h / 1048576).toFixed(2)} MiB ${JSON.stringify(samples[samples.length - 1].gl)}`);
+    }
+  }
+  const end = { steps: total, heap: await heap(), gl: await page.evaluate(() => window.__walkguide.memory()) };
+  const growth = end.heap - warm.heap;
+  report.memory = { warm, end, samples, heapGrowthBytes: growth, goalChanges: commands, wallSeconds: (Date.now() - t0) / 1000 };
+  console.log(`heap ${(warm.heap / 1048576).toFixed(2)} -> ${(end.heap / 1048576).toFixed(2)} MiB over ${end.steps - warm.steps} steps; GL ${JSON.stringify(warm.gl)} -> ${JSON.stringify(end.gl)}`);
+  assert.ok(end.steps - warm.steps >= OPTIONS.steps, `measured over ${end.steps - warm.steps} steps`);
+  assert.ok(growth < OPTIONS.maxHeapGrowthBytes, `heap grew ${(growth / 1048576).toFixed(2)} MiB`);
+  assert.equal(end.gl.geometries, warm.gl.geometries, 'WebGL geometries flat');
+  assert.equal(end.gl.textures, warm.gl.textures, 'WebGL textures flat');
+});
