@@ -8,3 +8,8 @@ target_include_directories(sim_world PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(sim_world PUBLIC guidance::core sim::files nlohmann_json::nlohmann_json Eigen3::Eigen
                                 PRIVATE sim_render Threads::Threads)
 walkguide_warnings(sim_world)
+
+# The headless runner (CONTRACT.md section 3).
+add_executable(guidance-sim tool/guidance_sim.cpp tool/verbs.cpp tool/walkers.cpp)
+target_link_libraries(guidance-sim PRIVATE sim::world sim::files sim_render opencv_imgcodecs Threads::Threads)
+walkguide_warnings(guidance-sim)

@@ -302,6 +302,8 @@ struct Runner::Impl {
     s->t = t;
     s->step = step;
     s->mode = mode;
+    s->phase = standing ? 0.0 : std::clamp((t - step_start_t) / StepDuration(), 0.0, 1.0);
+    s->steady = standing || world->Steady(s->phase);
     s->scenario = scenario->name;
     s->outcome = result.outcome;
     if (source) source->FillSnapshot(*s);

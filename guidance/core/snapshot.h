@@ -84,6 +84,8 @@ struct Snapshot {
   unsigned long seq = 0;
   double t = 0.0;
   int step = 0;
+  double phase = 0.0;   // [0, 1] within the current step
+  bool steady = false;  // the latest image was taken in the steady phase
   Mode mode = Mode::kIdle;
   std::string scenario;
   RobotView robot;
