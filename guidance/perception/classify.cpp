@@ -1,0 +1,425 @@
+#include "guidance/perception/classify.h"
+
+#include "guidance/perception/view.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace guidance::perception {
+
+std::string ClassifyOptions::Validate() const {
+  if (!(vertical_angle_rad > 0 && vertical_angle_rad < 0.5)) return "vertical_angle_rad: must be in (0, 0.5)";
+  if (!(parallel_angle_rad > 0 && parallel_angle_rad < 0.5)) return "parallel_angle_rad: must be in (0, 0.5)";
+  if (!(rect_angle_rad > 0 && rect_angle_rad < 0.7)) return "rect_angle_rad: must be in (0, 0.7)";
+  if (!(collinear_offset_m > 0)) return "collinear_offset_m: must be > 0";
+  if (!(same_edge_px > 0)) return "same_edge_px: must be > 0";
+  if (!(min_rise_m > 0 && min_depth_m > 0)) return "min_rise_m, min_depth_m: must be > 0";
+  if (!(max_length_m > 0 && max_height_m > 0)) return "max_length_m, max_height_m: must be > 0";
+  if (!(min_base_length_m >= 0)) return "min_base_length_m: must be >= 0";
+  if (!(unknown_height_m > 0)) return "unknown_height_m: must be > 0";
+  if (!(pose_sigma_rad >= 0 && pixel_sigma >= 0)) return "pose_sigma_rad, pixel_sigma: must be >= 0";
+  return {};
+}
+
+namespace {
+
+struct FloorSeg {
+  int seg;
+  Eigen::Vector2d A, B;
+  double len;
+};
+
+// One side of the base and the staircase profile found above it by alternating plane intersections.
+struct Profile {
+  Eigen::Vector2d d, nrm;  // along the side, and its horizontal normal pointing away from the camera
+  double off = 0.0;        // nrm . p = off on the base line
+  double lo = 0, hi = 0;   // extent of the base along d
+  double base_len = 0.0;
+  std::vector<double> t, z;  // profile corners: riser tops (t_k, z_k); t.back() = t_end when complete
+  int edges = 0;           // clusters consumed after the base
+  bool complete = false;   // the last consumed edge closed the top (even count)
+  double ext_lo = 1e18, ext_hi = -1e18;  // extent along d of all consumed edges
+  std::vector<EdgeUse> uses;
+  double support = 0.0;    // px of segments explained
+  int Steps() const { return static_cast<int>(z.size()); }
+  double Height() const { return z.empty() ? 0.0 : z.back(); }
+};
+
+Eigen::Vector2d Mid(const Segment& s) { return 0.5 * (s.a + s.b); }
+
+// Closest point of the ray through m to the vertical line through q (S_F): its height.
+std::optional<Eigen::Vector3d> OnVertical(const View& v, const Eigen::Vector2d& m, const Eigen::Vector3d& q) {
+  const Eigen::Vector3d r = v.Ray(m), e = Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d w = v.c_F - q;
+  const double a = r.dot(r), b = r.dot(e), c = e.dot(e), d = r.dot(w), f = e.dot(w);
+  const double den = a * c - b * b;
+  if (std::abs(den) < 1e-9) return std::nullopt;
+  const double zl = (a * f - b * d) / den;  // parameter on the vertical line
+  return Eigen::Vector3d(q.x(), q.y(), q.z() + zl);
+}
+
+Profile BuildProfile(const View& view, const Segments& S, const std::vector<FloorSeg>& base, const std::vector<int>& edges,
+                     const ClassifyOptions& o, const std::vector<char>& vertical) {
+  Profile P;
+  // Direction from the longest piece, extent from all pieces.
+  const FloorSeg* longest = &base.front();
+  for (const auto& b : base)
+    if (b.len > longest->len) longest = &b;
+  P.d = (longest->B - longest->A).normalized();
+  P.nrm = Eigen::Vector2d(-P.d.y(), P.d.x());
+  if (P.nrm.dot(longest->A - view.c_F.head<2>()) < 0) P.nrm = -P.nrm;
+  double offs = 0, lens = 0;
+  P.lo = 1e18, P.hi = -1e18;
+  for (const auto& b : base) {
+    offs += 0.5 * (P.nrm.dot(b.A) + P.nrm.dot(b.B)) * b.len;
+    lens += b.len;
+    P.lo = std::min({P.lo, P.d.dot(b.A), P.d.dot(b.B)});
+    P.hi = std::max({P.hi, P.d.dot(b.A), P.d.dot(b.B)});
+    P.uses.push_back({b.seg, {b.A.x(), b.A.y(), 0}, {b.B.x(), b.B.y(), 0}, EdgeUse::Kind::kBase});
+    P.support += S[b.seg].Length();
+  }
+  P.off = offs / lens;
+  P.base_len = P.hi - P.lo;
+
+  // Edges parallel to this side (horizontal hypothesis, eq. (5)), ordered along the image vertical
+  // through the base's middle: the order of the staircase profile's corners.
+  const Segment& bs = S[longest->seg];
+  const Eigen::Vector2d m0 = Mid(bs);
+  const Eigen::Vector2d up0 = view.ImageDirection(Eigen::Vector3d::UnitZ(), m0);
+  const Eigen::Vector3d d3(P.d.x(), P.d.y(), 0);
+  struct Cand {
+    double key;
+    int seg;
+  };
+  std::vector<Cand> cands;
+  const double sin_par = std::sin(o.parallel_angle_rad);
+  for (int j : edges) {
+    if (vertical[j]) continue;
+    const Segment& s = S[j];
+    if (SinAngle(s.Dir(), view.ImageDirection(d3, Mid(s))) > sin_par) continue;
+    const Eigen::Vector2d sd = s.Dir();
+    const double cr = up0.x() * sd.y() - up0.y() * sd.x();
+    if (std::abs(cr) < 1e-6) continue;
+    const Eigen::Vector2d w = s.a - m0;
+    const double k = (w.x() * sd.y() - w.y() * sd.x()) / cr;
+    if (k > o.same_edge_px) cands.push_back({k, j});
+  }
+  std::sort(cands.begin(), cands.end(), [](const Cand& a, const Cand& b) { return a.key < b.key; });
+  std::vector<std::vector<int>> clusters;
+  double last = -1e9;
+  for (const auto& c : cands) {
+    if (clusters.empty() || c.key - last > o.same_edge_px) clusters.emplace_back();
+    clusters.back().push_back(c.seg);
+    last = c.key;
+  }
+
+  // Alternation (seed 000, 3.C: points from the base by eqs. (1), (2), (4), (5)): a riser's top edge
+  // lies in the vertical plane of the riser, the next edge on the tread at that height, and so on.
+  double t = 0.0, z = 0.0;
+  const Eigen::Vector3d n3(P.nrm.x(), P.nrm.y(), 0);
+  for (size_t k = 0; k < clusters.size(); ++k) {
+    const bool riser_top = (k % 2 == 0);
+    double acc = 0, w = 0;
+    std::vector<EdgeUse> uses;
+    bool ok = true;
+    for (int j : clusters[k]) {
+      const Segment& s = S[j];
+      std::optional<Eigen::Vector3d> A, B;
+      if (riser_top) {
+        A = view.IntersectPlane(s.a, n3, P.off + t), B = view.IntersectPlane(s.b, n3, P.off + t);
+      } else {
+        A = view.OnFloor(s.a, z), B = view.OnFloor(s.b, z);
+      }
+      if (!A || !B) {
+        ok = false;
+        break;
+      }
+      const double val = riser_top ? 0.5 * (A->z() + B->z()) : 0.5 * (n3.dot(*A + *B)) - P.off;
+      acc += val * s.Length();
+      w += s.Length();
+      uses.push_back({j, *A, *B, EdgeUse::Kind::kHorizontal});
+    }
+    if (!ok || w <= 0) break;
+    const double val = acc / w;
+    if (riser_top) {
+      if (val - z < o.min_rise_m || val > o.max_height_m || val > view.c_F.z() - o.min_rise_m) break;
+      z = val;
+      P.t.push_back(t);
+      P.z.push_back(z);
+    } else {
+      if (val - t < o.min_depth_m || val > o.max_length_m) break;
+      t = val;
+    }
+    P.edges = static_cast<int>(k) + 1;
+    for (const auto& u : uses) {
+      P.ext_lo = std::min({P.ext_lo, P.d.dot(u.p0_F.head<2>()), P.d.dot(u.p1_F.head<2>())});
+      P.ext_hi = std::max({P.ext_hi, P.d.dot(u.p0_F.head<2>()), P.d.dot(u.p1_F.head<2>())});
+      P.support += S[u.segment].Length();
+      P.uses.push_back(u);
+    }
+  }
+  P.complete = P.edges >= 2 && P.edges % 2 == 0;
+  // Profile corners: replace each riser's t by the tread start, and append the end.
+  if (P.complete) P.t.push_back(t);
+  return P;
+}
+
+// Kasa circle fit to floor points; returns false when degenerate.
+bool FitCircle(const std::vector<Eigen::Vector2d>& pts, Eigen::Vector2d& c, double& r) {
+  if (pts.size() < 3) return false;
+  Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d b = Eigen::Vector3d::Zero();
+  for (const auto& p : pts) {
+    const Eigen::Vector3d row(p.x(), p.y(), 1.0);
+    const double rhs = -(p.squaredNorm());
+    A += row * row.transpose();
+    b += row * rhs;
+  }
+  const Eigen::Vector3d x = A.ldlt().solve(b);
+  if (!x.allFinite()) return false;
+  c = Eigen::Vector2d(-0.5 * x(0), -0.5 * x(1));
+  const double r2 = c.squaredNorm() - x(2);
+  if (!(r2 > 0)) return false;
+  r = std::sqrt(r2);
+  return true;
+}
+
+}  // namespace
+
+double BaseDistance(const Obstacle& o) {
+  const Polygon2 rect = RectangleCorners(o.pose.p(), o.pose.yaw, o.length, o.width);
+  const Eigen::Vector2d origin(0, 0);
+  return PointInPolygon(rect, origin) ? 0.0 : DistanceToBoundary(rect, origin);
+}
+
+std::vector<std::array<Eigen::Vector3d, 2>> Wireframe(const Obstacle& o, bool rectangular) {
+  std::vector<std::array<Eigen::Vector3d, 2>> w;
+  auto prism = [&](const Polygon2& base, double z0, double z1) {
+    for (size_t i = 0; i < base.size(); ++i) {
+      const auto& p = base[i];
+      const auto& q = base[(i + 1) % base.size()];
+      w.push_back({Eigen::Vector3d(p.x(), p.y(), z0), Eigen::Vector3d(q.x(), q.y(), z0)});
+      w.push_back({Eigen::Vector3d(p.x(), p.y(), z1), Eigen::Vector3d(q.x(), q.y(), z1)});
+      w.push_back({Eigen::Vector3d(p.x(), p.y(), z0), Eigen::Vector3d(p.x(), p.y(), z1)});
+    }
+  };
+  if (!rectangular) {
+    Polygon2 circle;
+    for (int k = 0; k < 16; ++k) {
+      const double a = 2 * kPi * k / 16;
+      circle.push_back(o.pose.p() + 0.5 * o.length * Eigen::Vector2d(std::cos(a), std::sin(a)));
+    }
+    prism(circle, o.z, o.z + o.height);
+    return w;
+  }
+  if (o.cls == ObstacleClass::kStairs && !o.steps.empty()) {
+    double start = 0, top = o.z;
+    for (const auto& st : o.steps) {
+      top += st.rise;
+      const double len = o.length - start;
+      const Eigen::Vector2d c = o.pose.Apply({-0.5 * o.length + start + 0.5 * len, 0.0});
+      prism(RectangleCorners(c, o.pose.yaw, len, o.width), o.z, top);
+      start += st.depth;
+    }
+    return w;
+  }
+  prism(RectangleCorners(o.pose.p(), o.pose.yaw, o.length, o.width), o.z, o.z + o.height);
+  return w;
+}
+
+std::vector<ObjectModel> ClassifyObjects(const SceneAnalysis& scene, const CameraIntrinsics& K,
+                                         const Eigen::Isometry3d& X_FC, const RobotModel& robot,
+                                         const ClassifyOptions& o) {
+  if (const std::string e = o.Validate(); !e.empty()) throw std::invalid_argument("ClassifyOptions." + e);
+  const View view(K, X_FC);
+  const Segments& S = scene.segments;
+  const double cam_h = view.c_F.z();
+  // Eq. (4): a segment can be a vertical edge only when it runs along the image of the vertical.
+  std::vector<char> vertical(S.size(), 0);
+  const double sin_v = std::sin(o.vertical_angle_rad);
+  for (size_t i = 0; i < S.size(); ++i)
+    vertical[i] = SinAngle(S[i].Dir(), view.ImageDirection(Eigen::Vector3d::UnitZ(), Mid(S[i]))) < sin_v;
+
+  std::vector<ObjectModel> out;
+  for (size_t oi = 0; oi < scene.objects.size(); ++oi) {
+    const SceneObject& so = scene.objects[oi];
+    ObjectModel model;
+    model.scene_object = static_cast<int>(oi);
+    std::vector<FloorSeg> base;
+    for (int i : so.base) {
+      const auto A = view.OnFloor(S[i].a), B = view.OnFloor(S[i].b);
+      if (!A || !B) continue;
+      const double len = (A->head<2>() - B->head<2>()).norm();
+      base.push_back({i, A->head<2>(), B->head<2>(), len});
+    }
+    if (base.empty()) continue;
+    double total_len = 0;
+    for (const auto& b : base) total_len += b.len;
+    if (total_len < o.min_base_length_m) continue;
+
+    // Vertical edges standing on the base: their tops give heights directly.
+    std::vector<EdgeUse> verticals;
+    double vert_top = 0.0;
+    for (int j : so.edges) {
+      if (!vertical[j]) continue;
+      const Segment& s = S[j];
+      const Eigen::Vector2d lower = s.a.y() > s.b.y() ? s.a : s.b, upper = s.a.y() > s.b.y() ? s.b : s.a;
+      const auto foot = view.OnFloor(lower);
+      if (!foot) continue;
+      // Only edges whose foot lies on the base chain stand on the floor.
+      double dmin = 1e18;
+      for (const auto& b : base) dmin = std::min(dmin, DistancePointSegment(foot->head<2>(), b.A, b.B));
+      if (dmin > 0.03) continue;
+      const auto top = OnVertical(view, upper, *foot);
+      if (!top || top->z() <= 0 || top->z() > o.max_height_m) continue;
+      vert_top = std::max(vert_top, top->z());
+      EdgeUse u{j, *foot, *top, EdgeUse::Kind::kVertical};
+      if (lower == s.b) std::swap(u.p0_F, u.p1_F);
+      verticals.push_back(u);
+    }
+
+    // Rectangularity: every base piece parallel or orthogonal to the longest one.
+    const FloorSeg* longest = &base.front();
+    for (const auto& b : base)
+      if (b.len > longest->len) longest = &b;
+    const Eigen::Vector2d d1 = (longest->B - longest->A).normalized();
+    std::vector<FloorSeg> g1, g2;
+    bool rect = true;
+    for (const auto& b : base) {
+      if (b.len < o.min_base_length_m) continue;
+      const Eigen::Vector2d db = (b.B - b.A) / b.len;
+      const double c = std::abs(db.dot(d1)), s = std::abs(db.x() * d1.y() - db.y() * d1.x());
+      if (s < std::sin(o.rect_angle_rad)) {
+        g1.push_back(b);
+      } else if (c < std::sin(o.rect_angle_rad)) {
+        g2.push_back(b);
+      } else {
+        rect = false;
+      }
+    }
+    auto collinear = [&](const std::vector<FloorSeg>& g) {
+      if (g.empty()) return true;
+      const Eigen::Vector2d d = (g.front().B - g.front().A).normalized(), n(-d.y(), d.x());
+      for (const auto& b : g)
+        if (std::abs(n.dot(b.A - g.front().A)) > o.collinear_offset_m || std::abs(n.dot(b.B - g.front().A)) > o.collinear_offset_m)
+          return false;
+      return true;
+    };
+    rect = rect && collinear(g1) && collinear(g2);
+    Obstacle& ob = model.obstacle;
+    ob.fully_visible = !so.touches_border;
+    if (!rect) {
+      // Not a rectangular structure (seed 000, 3.C): go around. A circle through the base points gives
+      // the footprint; when the fit fails, a square around them.
+      std::vector<Eigen::Vector2d> pts;
+      for (const auto& b : base)
+        for (int k = 0; k <= 4; ++k) pts.push_back(b.A + (b.B - b.A) * (k / 4.0));
+      Eigen::Vector2d c;
+      double r = 0;
+      if (!FitCircle(pts, c, r) || r > o.max_length_m) {
+        Eigen::Vector2d lo = pts.front(), hi = pts.front();
+        for (const auto& p : pts) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
+        c = 0.5 * (lo + hi);
+        r = 0.5 * (hi - lo).maxCoeff();
+      }
+      ob.cls = ObstacleClass::kGoAround;
+      ob.pose = {c.x(), c.y(), 0.0};
+      ob.length = ob.width = 2 * r;
+      ob.height = vert_top > 0 ? vert_top : o.unknown_height_m;
+      model.rectangular = false;
+      model.note = "not rectangular: base edges neither parallel nor orthogonal";
+      for (const auto& b : base)
+        model.support.push_back({b.seg, {b.A.x(), b.A.y(), 0}, {b.B.x(), b.B.y(), 0}, EdgeUse::Kind::kBase});
+      model.support.insert(model.support.end(), verticals.begin(), verticals.end());
+    } else {
+      model.rectangular = true;
+      if (g1.empty()) continue;
+      std::optional<Profile> P1, P2;
+      if (!g1.empty()) P1 = BuildProfile(view, S, g1, so.edges, o, vertical);
+      if (!g2.empty()) P2 = BuildProfile(view, S, g2, so.edges, o, vertical);
+      // The primary side: more steps, then the longer base.
+      Profile* P = &*P1;
+      Profile* Q = P2 ? &*P2 : nullptr;
+      if (Q && (Q->Steps() > P->Steps() || (Q->Steps() == P->Steps() && Q->complete && !P->complete))) std::swap(P, Q);
+      // Extent along P's side: the other side's base line bounds it (line-based, most accurate).
+      double lo = P->lo, hi = P->hi;
+      if (P->ext_lo < P->ext_hi && (P->ext_hi - P->ext_lo) > (hi - lo) + 0.01) lo = std::min(lo, P->ext_lo), hi = std::max(hi, P->ext_hi);
+      bool extent_known = true;
+      if (Q) {
+        const double side = Q->off * Q->nrm.dot(P->d);  // d . p on Q's base line (nrm_Q = +-d)
+        const double sgn = Q->nrm.dot(P->d) > 0 ? 1.0 : -1.0;
+        const double far = Q->complete ? side + sgn * Q->t.back() : (sgn > 0 ? hi : lo);
+        lo = std::min(side, far), hi = std::max(side, far);
+      }
+      double T = 0.0;
+      if (P->complete) {
+        T = P->t.back();
+      } else if (Q) {
+        double tmax = 0;
+        for (const auto& b : (P == &*P1 ? g2 : g1)) tmax = std::max({tmax, P->nrm.dot(b.A) - P->off, P->nrm.dot(b.B) - P->off});
+        T = tmax;
+      } else {
+        extent_known = false;
+        for (const auto& u : P->uses) T = std::max({T, P->nrm.dot(u.p0_F.head<2>()) - P->off, P->nrm.dot(u.p1_F.head<2>()) - P->off});
+        for (const auto& u : verticals) T = std::max(T, P->nrm.dot(u.p0_F.head<2>()) - P->off);
+      }
+      double Hgt = P->Height();
+      if (Q && Q->Steps() == 1 && P->Steps() == 1 && Q->complete) Hgt = 0.5 * (Hgt + Q->Height());
+      if (P->Steps() == 0) {
+        Hgt = vert_top > 0 ? vert_top : o.unknown_height_m;
+        extent_known = false;
+      }
+      if (!extent_known || !P->complete) ob.fully_visible = false;
+      T = std::max(T, o.min_depth_m);
+      const int steps = P->Steps();
+      const double width = hi - lo;
+      const Eigen::Vector2d centre = 0.5 * (lo + hi) * P->d + (P->off + 0.5 * T) * P->nrm;
+      const auto& lim = robot.limits;
+      bool rises_ok = true;
+      for (int k = 0; k < steps; ++k)
+        rises_ok = rises_ok && (P->z[k] - (k ? P->z[k - 1] : 0.0)) <= lim.max_rise;
+      const bool is_stairs = P->complete && rises_ok && (steps >= 2 || (steps == 1 && T >= robot.foot.length));
+      if (is_stairs && (steps >= 2 || Hgt > lim.max_step_over_height || std::min(T, width) > lim.max_step_over_length)) {
+        ob.cls = ObstacleClass::kStairs;
+        ob.pose = {centre.x(), centre.y(), std::atan2(P->nrm.y(), P->nrm.x())};
+        ob.length = T;
+        ob.width = width;
+        for (int k = 0; k < steps; ++k) {
+          const double t_end = (k + 1 < steps) ? P->t[k + 1] : T;
+          ob.steps.push_back({t_end - P->t[k], P->z[k] - (k ? P->z[k - 1] : 0.0)});
+        }
+      } else {
+        // Box: its x axis is the one of +-side, +-normal closest to the walking direction (S_F x).
+        const std::array<Eigen::Vector2d, 4> axes{P->nrm, -P->nrm, P->d, -P->d};
+        int best = 0;
+        for (int k = 1; k < 4; ++k)
+          if (axes[k].x() > axes[best].x()) best = k;
+        ob.pose = {centre.x(), centre.y(), std::atan2(axes[best].y(), axes[best].x())};
+        ob.length = best < 2 ? T : width;
+        ob.width = best < 2 ? width : T;
+        const bool over = P->complete && steps == 1 && Hgt <= lim.max_step_over_height &&
+                          std::min(T, width) <= lim.max_step_over_length;
+        ob.cls = over ? ObstacleClass::kStepOver : ObstacleClass::kGoAround;
+      }
+      ob.height = Hgt;
+      model.support = P->uses;
+      if (Q) model.support.insert(model.support.end(), Q->uses.begin(), Q->uses.end());
+      model.support.insert(model.support.end(), verticals.begin(), verticals.end());
+      model.note = std::string(Q ? "two base sides" : "one base side") + ", " + std::to_string(steps) + " step(s), " +
+                   (P->complete ? "top closed" : "top not seen");
+    }
+    // Uncertainty: floor back-projection error from the camera orientation and the line fit.
+    model.nearest_distance = BaseDistance(ob);
+    const double dc = std::max(0.1, (ob.pose.p() - view.c_F.head<2>()).norm() - 0.5 * std::min(ob.length, ob.width));
+    const double g = (dc * dc + cam_h * cam_h) / std::max(cam_h, 0.1);
+    ob.sigma_pos = std::hypot(o.pose_sigma_rad * g, o.pixel_sigma * g / K.fy);
+    ob.sigma_size = std::hypot(std::sqrt(2.0) * o.pixel_sigma * g / K.fy, o.pose_sigma_rad * g * 0.2);
+    ob.sigma_yaw = std::sqrt(2.0) * o.pixel_sigma * g / K.fy / std::max(0.05, std::max(ob.length, ob.width));
+    model.wireframe = Wireframe(ob, model.rectangular);
+    out.push_back(std::move(model));
+  }
+  return out;
+}
+
+}  // namespace guidance::perception

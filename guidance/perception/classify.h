@@ -1,0 +1,59 @@
+#pragma once
+// Model-based obstacle classification (seed 000 section 3.C, seed 001 section 3.1): vertical and
+// horizontal hypotheses for every segment of E_i, grouping of orthogonal co-terminating edges into
+// rectangular structures, reconstruction with the base on the floor, and the class from the robot's
+// limits. Anything that is not rectangular (a cylinder) is go_around.
+#include "guidance/core/robot.h"
+#include "guidance/core/types.h"
+#include "guidance/perception/scene.h"
+
+#include <array>
+#include <string>
+#include <vector>
+
+namespace guidance::perception {
+
+struct ClassifyOptions {
+  double vertical_angle_rad = 0.05;  // eq. (4): max angle between a segment and the image vertical there
+  double parallel_angle_rad = 0.04;  // eq. (5): max angle between a segment and the image direction of a base edge
+  double rect_angle_rad = 0.12;      // base edges this close to parallel or orthogonal form a rectangle
+  double collinear_offset_m = 0.02;  // base pieces of one side lie this close to one line
+  double same_edge_px = 1.5;         // parallel lines closer than this (along the profile) are one edge
+  double min_rise_m = 0.01;          // smaller height steps are not steps
+  double min_depth_m = 0.012;        // smaller depth steps are not treads
+  double max_length_m = 3.0;         // larger reconstructions are rejected
+  double max_height_m = 2.5;
+  double min_base_length_m = 0.02;   // shorter base pieces carry no orientation
+  double unknown_height_m = 1.0;     // height reported when no edge shows it (go_around only)
+  double pose_sigma_rad = 0.0009;    // 1-sigma error of the measured camera orientation
+  double pixel_sigma = 0.2;          // px, 1-sigma error of a fitted line
+  std::string Validate() const;
+};
+
+// The 3D interpretation of one image segment under the accepted hypothesis (S_F).
+struct EdgeUse {
+  int segment = -1;
+  Eigen::Vector3d p0_F, p1_F;  // 3D points on the rays of the segment's endpoints a, b
+  enum class Kind { kBase, kVertical, kHorizontal } kind = Kind::kBase;
+};
+
+struct ObjectModel {
+  Obstacle obstacle;                                     // S_F
+  int scene_object = -1;                                 // index into SceneAnalysis::objects
+  bool rectangular = false;
+  std::vector<EdgeUse> support;                          // segments explained by the model
+  std::vector<std::array<Eigen::Vector3d, 2>> wireframe; // model edges in S_F, for drawing
+  std::string note;                                      // how it was reconstructed, or why not
+  double nearest_distance = 0.0;                         // m, floor distance from the foot origin to the base
+};
+
+std::vector<ObjectModel> ClassifyObjects(const SceneAnalysis& scene, const CameraIntrinsics& K,
+                                         const Eigen::Isometry3d& X_FC, const RobotModel& robot,
+                                         const ClassifyOptions& options);
+
+// Wireframe of an obstacle (box, staircase) in S_F, or a 16-gon prism for a go_around without rectangle.
+std::vector<std::array<Eigen::Vector3d, 2>> Wireframe(const Obstacle& o, bool rectangular);
+// Shortest floor distance from the S_F origin to the obstacle's base rectangle (0 when inside).
+double BaseDistance(const Obstacle& o);
+
+}  // namespace guidance::perception

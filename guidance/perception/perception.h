@@ -1,0 +1,90 @@
+#pragma once
+// The perception of one guidance cycle: a frame in, obstacles, labelled segments and the free floor
+// region out, each result saying what it is unsure of. Stateless; tracking lives in tracker.h.
+#include "guidance/core/robot.h"
+#include "guidance/core/snapshot.h"
+#include "guidance/core/types.h"
+#include "guidance/perception/classify.h"
+#include "guidance/perception/lines.h"
+#include "guidance/perception/scene.h"
+#include "guidance/perception/stereo.h"
+
+#include <array>
+#include <string>
+#include <vector>
+
+namespace guidance::perception {
+
+struct QualityOptions {
+  double min_mean_gray = 35.0;       // darker frames are not analysed
+  double min_contrast = 12.0;        // std of gray below this: nothing to see (lens cap, darkness, fog)
+  double max_blur_sigma_px = 2.0;    // estimated edge blur above this: too blurred to trust
+  int blur_sample_step = 7;          // every n-th edge point enters the blur estimate
+  double max_camera_height_m = 5.0;  // a camera pose above this (or below min) makes no sense
+  double min_camera_height_m = 0.1;
+  std::string Validate() const;
+};
+
+enum class StereoUse { kOff, kFuse, kOnly };
+
+struct PerceptionOptions {
+  LineOptions lines;
+  SceneOptions scene;
+  ClassifyOptions classify;
+  StereoOptions stereo;
+  QualityOptions quality;
+  StereoUse stereo_use = StereoUse::kFuse;  // fuse s0 with the single-image scale by their variances
+  bool keep_debug = true;                   // keep every stage's intermediate results in Observation
+  std::string Validate() const;
+};
+
+// Why a result is not to be trusted (all false: trusted).
+struct ObservationFlags {
+  bool bad_input = false;       // empty or wrong-type image, intrinsics invalid
+  bool bad_pose = false;        // NaN, camera below the floor, not looking at the floor
+  bool too_dark = false;
+  bool too_blurred = false;
+  bool partly_outside = false;  // an obstacle reaches the image edge
+  bool Trusted() const { return !bad_input && !bad_pose && !too_dark && !too_blurred; }
+};
+
+struct StageTiming {
+  double lines_ms = 0, scene_ms = 0, classify_ms = 0, stereo_ms = 0, total_ms = 0;
+};
+
+struct Observation {
+  double t = 0.0;
+  int step = 0;
+  bool steady = false;
+  ObservationFlags flags;
+  std::vector<std::string> messages;              // one line per flag raised, for a person
+  std::vector<Obstacle> obstacles;                // S_F
+  std::vector<LabelledSegment> segments;          // left image
+  Polygon2 free_region;                           // S_F
+  std::vector<std::array<Eigen::Vector2d, 2>> boundary_F;  // walking-area boundary edges seen, S_F
+  StageTiming timing;
+  double blur_sigma_px = 0.0;                     // estimated edge blur of the left image
+  double mean_gray = 0.0;
+  // Intermediate results (when keep_debug): what DrawDebug draws.
+  SceneAnalysis scene;
+  std::vector<ObjectModel> models;                // parallel to obstacles
+  std::vector<StereoResult> stereo;               // parallel to obstacles (empty without a right image)
+  Segments right_segments;
+  Eigen::Isometry3d X_FC = Eigen::Isometry3d::Identity();
+  CameraIntrinsics K;
+};
+
+// Estimated Gaussian blur (px) of the strongest edges: sigma = contrast / (sqrt(2 pi) peak gradient).
+double EstimateBlur(const cv::Mat& gray, const std::vector<EdgeContour>& contours, const cv::Mat& dx,
+                    const cv::Mat& dy, int sample_step);
+
+Observation Perceive(const Frame& frame, const RobotModel& robot, const PerceptionOptions& options);
+
+// Draws every stage over the image (converted to BGR when gray): all segments (thin gray), set E
+// (yellow), contour B (green), each G_i (blue outline), labelled bases (red), object edges (orange),
+// the free region's outline and the reconstructed obstacles projected back (magenta wireframes,
+// class and distance written next to them), and the flags. bgr may be empty: then it is made from
+// gray (CV_8UC1, the analysed left image).
+void DrawDebug(cv::Mat& bgr, const Observation& obs, const cv::Mat& gray = cv::Mat());
+
+}  // namespace guidance::perception

@@ -1,0 +1,288 @@
+#include "guidance/perception/scene.h"
+
+#include "guidance/perception/view.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <stdexcept>
+
+namespace guidance::perception {
+
+std::string SceneOptions::Validate() const {
+  if (column_step_px < 1) return "column_step_px: must be >= 1";
+  if (min_e_columns < 1) return "min_e_columns: must be >= 1";
+  if (!(coterm_px > 0)) return "coterm_px: must be > 0";
+  if (!(border_margin_px >= 0)) return "border_margin_px: must be >= 0";
+  if (!(max_range_m > 0)) return "max_range_m: must be > 0";
+  if (!(free_simplify_m >= 0)) return "free_simplify_m: must be >= 0";
+  if (!(boundary_probe_px > 0)) return "boundary_probe_px: must be > 0";
+  if (!(g_margin_px >= 0)) return "g_margin_px: must be >= 0";
+  if (max_chain_depth < 0) return "max_chain_depth: must be >= 0";
+  if (!(vertical_probe_m > 0)) return "vertical_probe_m: must be > 0";
+  if (const std::string e = corners.Validate(); !e.empty()) return "corners." + e;
+  return {};
+}
+
+namespace {
+
+struct UnionFind {
+  std::vector<int> p;
+  explicit UnionFind(int n) : p(n) { std::iota(p.begin(), p.end(), 0); }
+  int Find(int i) { return p[i] == i ? i : p[i] = Find(p[i]); }
+  void Join(int a, int b) { p[Find(a)] = Find(b); }
+};
+
+double EndGap(const Segment& s, const Segment& t) {
+  return std::min({(s.a - t.a).norm(), (s.a - t.b).norm(), (s.b - t.a).norm(), (s.b - t.b).norm()});
+}
+
+double PointSegDist(const Eigen::Vector2d& p, const Segment& s) {
+  return DistancePointSegment(p, s.a, s.b);
+}
+
+// v of segment s at column u (s not vertical).
+double VAt(const Segment& s, double u) {
+  const double t = (u - s.a.x()) / (s.b.x() - s.a.x());
+  return s.a.y() + t * (s.b.y() - s.a.y());
+}
+
+void Simplify(const Polygon2& in, double tol, int i0, int i1, std::vector<char>& keep) {
+  if (i1 <= i0 + 1) return;
+  double dmax = -1;
+  int imax = -1;
+  for (int i = i0 + 1; i < i1; ++i) {
+    const double d = DistancePointSegment(in[i], in[i0], in[i1]);
+    if (d > dmax) dmax = d, imax = i;
+  }
+  if (dmax > tol) {
+    keep[imax] = 1;
+    Simplify(in, tol, i0, imax, keep);
+    Simplify(in, tol, imax, i1, keep);
+  }
+}
+
+}  // namespace
+
+SceneAnalysis AnalyseScene(const Segments& segments, const CameraIntrinsics& K, const Eigen::Isometry3d& X_FC,
+                           const SceneOptions& o, const cv::Mat& gray) {
+  if (const std::string e = o.Validate(); !e.empty()) throw std::invalid_argument("SceneOptions." + e);
+  SceneAnalysis sa;
+  sa.segments = segments;
+  sa.corners = RefineCorners(sa.segments, o.corners);
+  const Segments& S = sa.segments;
+  const int n = static_cast<int>(S.size());
+  sa.labels.assign(n, SegmentLabel::kOther);
+  const View view(K, X_FC);
+  const int W = K.width, H = K.height;
+
+  // --- 3.A: the set E, lowest segment in each sampled column (below the horizon only).
+  const int ncol = (W + o.column_step_px - 1) / o.column_step_px;
+  std::vector<double> best_v(ncol, -1e9);
+  std::vector<int> best_s(ncol, -1);
+  for (int i = 0; i < n; ++i) {
+    const Segment& s = S[i];
+    if (std::abs(s.b.x() - s.a.x()) < 0.5) continue;
+    const Eigen::Vector2d low = s.a.y() > s.b.y() ? s.a : s.b;
+    if (!view.OnFloor(low)) continue;  // above the horizon: never the floor's edge
+    const double u0 = std::min(s.a.x(), s.b.x()), u1 = std::max(s.a.x(), s.b.x());
+    for (int c = std::max(0, static_cast<int>(std::ceil(u0 / o.column_step_px)));
+         c < ncol && c * o.column_step_px <= u1; ++c) {
+      const double v = VAt(s, c * o.column_step_px);
+      if (v > best_v[c]) best_v[c] = v, best_s[c] = i;
+    }
+  }
+  std::vector<int> hits(n, 0);
+  for (int c = 0; c < ncol; ++c)
+    if (best_s[c] >= 0) ++hits[best_s[c]];
+  std::vector<char> in_e(n, 0);
+  for (int i = 0; i < n; ++i)
+    if (hits[i] >= o.min_e_columns) in_e[i] = 1, sa.set_e.push_back(i);
+
+  // --- Contour B: the lowest E segment per column; exact endpoints where the lowest segment changes.
+  // Every lowest segment bounds D, even one too short for E: free space is claimed conservatively.
+  auto lowest_e = [&](int c) { return best_s[c]; };
+  // Rows at which a column's floor distance reaches max_range (or the horizon): the cap of free space.
+  auto cap_row = [&](double u) {
+    double lo = 0, hi = H - 1;  // lo: beyond range (or sky), hi: inside range
+    auto inside = [&](double v) {
+      const auto p = view.OnFloor({u, v});
+      return p && (p->head<2>() - view.c_F.head<2>()).norm() <= o.max_range_m;
+    };
+    if (inside(lo)) return lo;
+    if (!inside(hi)) return hi;
+    for (int it = 0; it < 30; ++it) {
+      const double mid = 0.5 * (lo + hi);
+      (inside(mid) ? hi : lo) = mid;
+    }
+    return hi;
+  };
+  for (int c = 0; c < ncol; ++c) {
+    const double u = std::min<double>(c * o.column_step_px, W - 1);
+    const int s = lowest_e(c);
+    const double cap = cap_row(u);
+    const double v = s >= 0 ? std::max(VAt(S[s], u), cap) : cap;
+    if (c > 0) {
+      const int p = lowest_e(c - 1);
+      if (p != s) {
+        const double up = (c - 1) * o.column_step_px;
+        if (p >= 0) {
+          const Eigen::Vector2d e = S[p].a.x() > S[p].b.x() ? S[p].a : S[p].b;
+          if (e.x() > up && e.x() < u) sa.contour_b.push_back({e.x(), std::max(e.y(), cap_row(e.x()))});
+        }
+        if (s >= 0) {
+          const Eigen::Vector2d e = S[s].a.x() < S[s].b.x() ? S[s].a : S[s].b;
+          if (e.x() > up && e.x() < u) sa.contour_b.push_back({e.x(), std::max(e.y(), cap_row(e.x()))});
+        }
+      }
+    }
+    sa.contour_b.push_back({u, v});
+  }
+
+  // --- Free region D: B and the image bottom projected onto the floor (eqs. (1)-(3)).
+  const auto bl = view.OnFloor({0.0, H - 1.0}), br = view.OnFloor({W - 1.0, H - 1.0});
+  sa.floor_visible = bl && br;
+  if (sa.floor_visible) {
+    Polygon2 poly;
+    for (const auto& m : sa.contour_b) {
+      const auto p = view.OnFloor({m.x(), std::min(m.y(), H - 1.0)});
+      if (p) poly.push_back(p->head<2>());
+    }
+    poly.push_back(br->head<2>());
+    poly.push_back(bl->head<2>());
+    std::vector<char> keep(poly.size(), 0);
+    keep.front() = keep.back() = 1;
+    keep[poly.size() - 2] = 1;
+    Simplify(poly, o.free_simplify_m, 0, static_cast<int>(poly.size()) - 2, keep);
+    for (size_t i = 0; i < poly.size(); ++i)
+      if (keep[i]) sa.free_region.push_back(poly[i]);
+  }
+
+  // --- 3.B: chains of co-terminating E segments.
+  const std::vector<int>& E = sa.set_e;
+  UnionFind uf(n);
+  for (size_t i = 0; i < E.size(); ++i)
+    for (size_t j = i + 1; j < E.size(); ++j)
+      if (EndGap(S[E[i]], S[E[j]]) <= o.coterm_px) uf.Join(E[i], E[j]);
+  std::vector<std::vector<int>> chains;
+  {
+    std::vector<int> root_to_chain(n, -1);
+    for (int i : E) {
+      const int r = uf.Find(i);
+      if (root_to_chain[r] < 0) root_to_chain[r] = static_cast<int>(chains.size()), chains.emplace_back();
+      chains[root_to_chain[r]].push_back(i);
+    }
+  }
+  auto touches = [&](const Eigen::Vector2d& p) {
+    return p.x() <= o.border_margin_px || p.y() <= o.border_margin_px || p.x() >= W - 1 - o.border_margin_px ||
+           p.y() >= H - 1 - o.border_margin_px;
+  };
+  // Mean gray just beyond a segment (on the side away from the image bottom, i.e. away from D).
+  auto beyond_gray = [&](const Segment& s) {
+    if (gray.empty()) return 0.0;
+    Eigen::Vector2d nrm(-s.Dir().y(), s.Dir().x());
+    if (nrm.y() > 0) nrm = -nrm;
+    double sum = 0;
+    int cnt = 0;
+    for (int k = 1; k < 10; ++k) {
+      const Eigen::Vector2d p = s.a + (s.b - s.a) * (k / 10.0) + nrm * o.boundary_probe_px;
+      const int x = static_cast<int>(std::lround(p.x())), y = static_cast<int>(std::lround(p.y()));
+      if (x < 0 || y < 0 || x >= gray.cols || y >= gray.rows) continue;
+      sum += gray.at<uchar>(y, x);
+      ++cnt;
+    }
+    return cnt ? sum / cnt : 255.0;
+  };
+  for (auto& ch : chains) {
+    std::sort(ch.begin(), ch.end(), [&](int a, int b) { return (S[a].a + S[a].b).x() < (S[b].a + S[b].b).x(); });
+    bool border = false;
+    double gsum = 0, len = 0;
+    for (int i : ch) {
+      border = border || touches(S[i].a) || touches(S[i].b);
+      gsum += beyond_gray(S[i]) * S[i].Length();
+      len += S[i].Length();
+    }
+    const bool dark = len > 0 && gsum / len <= o.boundary_max_gray;
+    if (border && dark) {
+      // Seed 000, 3.B: chains reaching the image edge are the walking area's boundary (here also: with
+      // the black band beyond them, so that an object cut by the image edge is not taken for it).
+      sa.boundary_chains.push_back(ch);
+      for (int i : ch) {
+        sa.labels[i] = SegmentLabel::kBoundary;
+        const auto a = view.OnFloor(S[i].a), b = view.OnFloor(S[i].b);
+        if (a && b) sa.boundary_F.push_back({a->head<2>(), b->head<2>()});
+      }
+      continue;
+    }
+    SceneObject obj;
+    obj.base = ch;
+    obj.touches_border = border;
+    sa.objects.push_back(std::move(obj));
+  }
+
+  // --- G_i: the chain, closed upwards by the image verticals through its two outermost endpoints.
+  std::vector<char> taken(n, 0);
+  for (int i : E) taken[i] = 1;
+  for (auto& obj : sa.objects) {
+    for (int i : obj.base) sa.labels[i] = SegmentLabel::kBase;
+    std::vector<Eigen::Vector2d> pts;
+    for (int i : obj.base) {
+      const Segment& s = S[i];
+      if (s.a.x() <= s.b.x()) pts.push_back(s.a), pts.push_back(s.b);
+      else pts.push_back(s.b), pts.push_back(s.a);
+    }
+    auto up_at = [&](const Eigen::Vector2d& m) {
+      const auto p = view.OnFloor(m);
+      if (!p) return Eigen::Vector2d(0, -1);
+      return Eigen::Vector2d(view.ImageDirection(Eigen::Vector3d::UnitZ(), m));
+    };
+    const double L = 2.0 * (W + H);
+    const Eigen::Vector2d left = pts.front(), right = pts.back();
+    obj.region = pts;
+    obj.region.push_back(right + L * up_at(right));
+    obj.region.push_back(left + L * up_at(left));
+    auto inside = [&](const Eigen::Vector2d& p) {
+      return PointInPolygon(obj.region, p) || DistanceToBoundary(obj.region, p) <= o.g_margin_px;
+    };
+    // E_i: chains of other segments joined to E*_i by a common endpoint (or a T-junction) and wholly
+    // inside G_i; breadth first, limited depth.
+    std::vector<int> frontier = obj.base, members = obj.base;
+    for (int depth = 0; depth < o.max_chain_depth && !frontier.empty(); ++depth) {
+      std::vector<int> next;
+      for (int j = 0; j < n; ++j) {
+        if (taken[j] || sa.labels[j] == SegmentLabel::kBoundary) continue;
+        const Segment& t = S[j];
+        if (!inside(t.a) || !inside(t.b)) continue;
+        bool joined = false;
+        for (int f : frontier) {
+          const Segment& s = S[f];
+          if (EndGap(s, t) <= o.coterm_px || PointSegDist(t.a, s) <= o.coterm_px || PointSegDist(t.b, s) <= o.coterm_px ||
+              PointSegDist(s.a, t) <= o.coterm_px || PointSegDist(s.b, t) <= o.coterm_px) {
+            joined = true;
+            break;
+          }
+        }
+        if (joined) {
+          taken[j] = 1;
+          next.push_back(j);
+          obj.edges.push_back(j);
+          sa.labels[j] = SegmentLabel::kObject;
+          obj.touches_border = obj.touches_border || touches(t.a) || touches(t.b);
+        }
+      }
+      members.insert(members.end(), next.begin(), next.end());
+      frontier.swap(next);
+    }
+  }
+  return sa;
+}
+
+std::vector<LabelledSegment> Labelled(const SceneAnalysis& scene) {
+  std::vector<LabelledSegment> out;
+  out.reserve(scene.segments.size());
+  for (size_t i = 0; i < scene.segments.size(); ++i)
+    out.push_back({scene.segments[i].a, scene.segments[i].b, scene.labels[i]});
+  return out;
+}
+
+}  // namespace guidance::perception
