@@ -1,0 +1,214 @@
+#include "guidance/map/local_map.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+namespace guidance {
+namespace {
+
+bool FiniteObstacle(const Obstacle& o) {
+  bool ok = std::isfinite(o.pose.x) && std::isfinite(o.pose.y) && std::isfinite(o.pose.yaw) &&
+            std::isfinite(o.z) && std::isfinite(o.length) && std::isfinite(o.width) && std::isfinite(o.height) &&
+            std::isfinite(o.sigma_pos) && std::isfinite(o.sigma_size) && std::isfinite(o.sigma_yaw);
+  for (const auto& s : o.steps) ok = ok && std::isfinite(s.depth) && std::isfinite(s.rise);
+  return ok;
+}
+
+bool FinitePolygon(const Polygon2& p) {
+  return std::all_of(p.begin(), p.end(), [](const Eigen::Vector2d& v) { return v.allFinite(); });
+}
+
+// Step-over and go-around obstacles are both boxes; perception may re-class one as it gets closer.
+bool Compatible(ObstacleClass a, ObstacleClass b) {
+  return (a == ObstacleClass::kStairs) == (b == ObstacleClass::kStairs);
+}
+
+// Inverse-variance fusion of two estimates (returns the fused value, updates sigma).
+double Fuse(double a, double sa, double b, double sb, double* s_out, double min_sigma) {
+  const double wa = 1.0 / std::max(sa * sa, 1e-18), wb = 1.0 / std::max(sb * sb, 1e-18);
+  *s_out = std::max(min_sigma, 1.0 / std::sqrt(wa + wb));
+  return (wa * a + wb * b) / (wa + wb);
+}
+
+Polygon2 Footprint(const Obstacle& o) { return RectangleCorners(o.pose.p(), o.pose.yaw, o.length, o.width); }
+
+bool InsideWithMargin(const Polygon2& poly, const Eigen::Vector2d& p, double margin) {
+  return poly.size() >= 3 && PointInPolygon(poly, p) && DistanceToBoundary(poly, p) >= margin;
+}
+
+}  // namespace
+
+std::string MapOptions::Validate() const {
+  if (!(match_distance > 0) || !std::isfinite(match_distance)) return "map: match_distance must be > 0 m";
+  if (!(gate_sigmas >= 0) || !std::isfinite(gate_sigmas)) return "map: gate_sigmas must be >= 0";
+  if (misses_to_remove < 1) return "map: misses_to_remove must be >= 1";
+  if (!(view_margin >= 0) || !std::isfinite(view_margin)) return "map: view_margin must be >= 0 m";
+  for (double v : {odometry_sigma_per_m, odometry_sigma_yaw_per_rad, odometry_sigma_yaw_per_m})
+    if (!(v >= 0) || !std::isfinite(v)) return "map: odometry sigmas must be finite and >= 0";
+  for (double v : {min_sigma_pos, min_sigma_size, min_sigma_yaw})
+    if (!(v > 0) || !std::isfinite(v)) return "map: min sigmas must be > 0";
+  return {};
+}
+
+LocalMap::LocalMap(MapOptions options) : options_(std::move(options)) {
+  const std::string err = options_.Validate();
+  if (!err.empty()) throw std::invalid_argument(err);
+}
+
+void LocalMap::Clear() {
+  obstacles_.clear();
+  state_.clear();
+  boundary_F_.clear();
+}
+
+Obstacle TransformObstacle(const Obstacle& o_A, const Pose2& X_BA, double dz_BA) {
+  Obstacle o_B = o_A;
+  o_B.pose = X_BA.Compose(o_A.pose);
+  o_B.z = o_A.z + dz_BA;
+  return o_B;
+}
+
+MapUpdateStats LocalMap::Update(const MapObservation& obs) {
+  for (const auto& o : obs.obstacles) {
+    if (!FiniteObstacle(o)) throw std::invalid_argument("map: observation with a non-finite field");
+    if (o.length < 0 || o.width < 0 || o.height < 0 || o.sigma_pos < 0 || o.sigma_size < 0 || o.sigma_yaw < 0)
+      throw std::invalid_argument("map: observation with a negative size or sigma");
+  }
+  if (!FinitePolygon(obs.visible_F) || !FinitePolygon(obs.free_region_F) || !FinitePolygon(obs.boundary_F))
+    throw std::invalid_argument("map: non-finite polygon vertex");
+
+  MapUpdateStats stats;
+  std::vector<bool> matched(obstacles_.size(), false);
+  for (const Obstacle& o : obs.obstacles) {
+    // Nearest compatible, still unmatched track inside the gate.
+    int best = -1;
+    double best_d = std::numeric_limits<double>::infinity();
+    for (size_t i = 0; i < obstacles_.size(); ++i) {
+      if (matched[i] || !Compatible(obstacles_[i].cls, o.cls)) continue;
+      const double d = (obstacles_[i].pose.p() - o.pose.p()).norm();
+      const double gate = options_.match_distance +
+                          options_.gate_sigmas * std::hypot(obstacles_[i].sigma_pos, o.sigma_pos);
+      if (d < gate && d < best_d) best_d = d, best = static_cast<int>(i);
+    }
+    const auto cls_index = static_cast<size_t>(o.cls);
+    const double vote = 1.0 / std::max(o.sigma_pos * o.sigma_pos, 1e-12);
+    if (best < 0) {
+      Obstacle t = o;
+      t.id = next_id_++;
+      t.sigma_pos = std::max(t.sigma_pos, options_.min_sigma_pos);
+      t.sigma_size = std::max(t.sigma_size, options_.min_sigma_size);
+      t.sigma_yaw = std::max(t.sigma_yaw, options_.min_sigma_yaw);
+      TrackState s;
+      s.class_weight[cls_index] = vote;
+      obstacles_.push_back(std::move(t));
+      state_.push_back(s);
+      matched.push_back(true);
+      ++stats.added;
+      continue;
+    }
+    Obstacle& t = obstacles_[static_cast<size_t>(best)];
+    TrackState& s = state_[static_cast<size_t>(best)];
+    matched[static_cast<size_t>(best)] = true;
+    s.misses = 0;
+    ++stats.fused;
+
+    // A box's axes are ambiguous by pi (and by pi/2 with length and width swapped); a staircase's are not.
+    Obstacle a = o;
+    double dyaw = WrapAngle(a.pose.yaw - t.pose.yaw);
+    if (o.cls != ObstacleClass::kStairs) {
+      if (std::abs(std::abs(dyaw) - kPi / 2) < kPi / 4) {
+        std::swap(a.length, a.width);
+        a.pose.yaw = WrapAngle(a.pose.yaw - std::copysign(kPi / 2, dyaw));
+      }
+      dyaw = WrapAngle(a.pose.yaw - t.pose.yaw);
+      if (std::abs(dyaw) > kPi / 2) a.pose.yaw = WrapAngle(a.pose.yaw + kPi);
+      dyaw = WrapAngle(a.pose.yaw - t.pose.yaw);
+    }
+    double s_pos = 0, s_yaw = 0, s_size = 0;
+    t.pose.x = Fuse(t.pose.x, t.sigma_pos, a.pose.x, a.sigma_pos, &s_pos, options_.min_sigma_pos);
+    t.pose.y = Fuse(t.pose.y, t.sigma_pos, a.pose.y, a.sigma_pos, &s_pos, options_.min_sigma_pos);
+    t.z = Fuse(t.z, t.sigma_pos, a.z, a.sigma_pos, &s_pos, options_.min_sigma_pos);
+    t.pose.yaw = WrapAngle(t.pose.yaw + Fuse(0.0, t.sigma_yaw, dyaw, a.sigma_yaw, &s_yaw, options_.min_sigma_yaw));
+    // A partly visible observation only bounds the size from below; it does not refine it.
+    if (a.fully_visible || !t.fully_visible) {
+      if (a.fully_visible == t.fully_visible) {
+        t.length = Fuse(t.length, t.sigma_size, a.length, a.sigma_size, &s_size, options_.min_sigma_size);
+        t.width = Fuse(t.width, t.sigma_size, a.width, a.sigma_size, &s_size, options_.min_sigma_size);
+        t.height = Fuse(t.height, t.sigma_size, a.height, a.sigma_size, &s_size, options_.min_sigma_size);
+        if (a.steps.size() == t.steps.size()) {
+          for (size_t k = 0; k < t.steps.size(); ++k) {
+            double dummy = 0;
+            t.steps[k].depth = Fuse(t.steps[k].depth, t.sigma_size, a.steps[k].depth, a.sigma_size, &dummy,
+                                    options_.min_sigma_size);
+            t.steps[k].rise = Fuse(t.steps[k].rise, t.sigma_size, a.steps[k].rise, a.sigma_size, &dummy,
+                                   options_.min_sigma_size);
+          }
+        } else if (a.sigma_size < t.sigma_size) {
+          t.steps = a.steps;
+        }
+        t.sigma_size = s_size;
+      } else {  // first full view after partial ones: it replaces the lower bound
+        t.length = a.length, t.width = a.width, t.height = a.height, t.steps = a.steps;
+        t.sigma_size = std::max(a.sigma_size, options_.min_sigma_size);
+        t.fully_visible = true;
+      }
+    }
+    t.sigma_pos = s_pos;
+    t.sigma_yaw = s_yaw;
+    s.class_weight[cls_index] += vote;
+    const size_t cls_best = static_cast<size_t>(
+        std::max_element(std::begin(s.class_weight), std::end(s.class_weight)) - std::begin(s.class_weight));
+    t.cls = static_cast<ObstacleClass>(cls_best);
+    if (!a.source_id.empty()) t.source_id = a.source_id;
+  }
+
+  // Tracks not confirmed although their place was in view: seen empty again.
+  std::vector<Obstacle> kept;
+  std::vector<TrackState> kept_state;
+  for (size_t i = 0; i < obstacles_.size(); ++i) {
+    if (!matched[i]) {
+      const Polygon2 fp = Footprint(obstacles_[i]);
+      const bool in_view = std::all_of(fp.begin(), fp.end(), [&](const Eigen::Vector2d& c) {
+        return InsideWithMargin(obs.visible_F, c, options_.view_margin);
+      });
+      const bool seen_free = InsideWithMargin(obs.free_region_F, obstacles_[i].pose.p(), options_.view_margin);
+      if (seen_free) state_[i].misses = std::max(state_[i].misses + 1, options_.misses_to_remove);
+      else if (in_view) ++state_[i].misses;
+      if (state_[i].misses >= options_.misses_to_remove) {
+        ++stats.removed;
+        stats.removed_ids.push_back(obstacles_[i].id);
+        continue;
+      }
+    }
+    kept.push_back(std::move(obstacles_[i]));
+    kept_state.push_back(state_[i]);
+  }
+  obstacles_ = std::move(kept);
+  state_ = std::move(kept_state);
+  if (obs.boundary_F.size() >= 3) boundary_F_ = obs.boundary_F;
+  return stats;
+}
+
+void LocalMap::MoveToNextFoot(const Odometry& odometry) {
+  const Pose2& X_F0F1 = odometry.X_F0F1;
+  if (!std::isfinite(X_F0F1.x) || !std::isfinite(X_F0F1.y) || !std::isfinite(X_F0F1.yaw) ||
+      !std::isfinite(odometry.dz))
+    throw std::invalid_argument("map: non-finite odometry");
+  const Pose2 X_F1F0 = X_F0F1.Inverse();
+  const double travelled = std::hypot(X_F0F1.x, X_F0F1.y);
+  // Dead-reckoning noise of this step: heading error grows with the turn and the distance.
+  const double s_yaw_step = options_.odometry_sigma_yaw_per_rad * std::abs(X_F0F1.yaw) +
+                            options_.odometry_sigma_yaw_per_m * travelled;
+  const double s_pos_step = options_.odometry_sigma_per_m * travelled;
+  for (Obstacle& o : obstacles_) {
+    o = TransformObstacle(o, X_F1F0, -odometry.dz);
+    const double r = o.pose.p().norm();  // a heading error moves far obstacles more
+    o.sigma_pos = std::sqrt(o.sigma_pos * o.sigma_pos + s_pos_step * s_pos_step + (r * s_yaw_step) * (r * s_yaw_step));
+    o.sigma_yaw = std::sqrt(o.sigma_yaw * o.sigma_yaw + s_yaw_step * s_yaw_step);
+  }
+  for (Eigen::Vector2d& p : boundary_F_) p = X_F1F0.Apply(p);
+}
+
+}  // namespace guidance

@@ -1,0 +1,83 @@
+#pragma once
+// The local environment map (seed 000 section 2, seed 001 section 2: the set R^Q of all obstacles that
+// appeared on the walking trail, plus the walking area's boundary as last seen), kept in the current
+// stance foot frame S_F and moved into the next foot frame after every step by dead reckoning.
+#include "guidance/core/types.h"
+#include "guidance/geometry/polygon.h"
+
+#include <string>
+#include <vector>
+
+namespace guidance {
+
+struct MapOptions {
+  // Association: an observation belongs to a track when their base centres are closer than this plus
+  // gate_sigmas times the combined position uncertainty (m), and their classes are compatible.
+  double match_distance = 0.25;  // m
+  double gate_sigmas = 3.0;      // 1
+  // Removal: a track whose base centre lies inside the visible region (shrunk by view_margin) but which
+  // no observation confirmed for misses_to_remove successive updates is removed; inside the free region
+  // (seen obstacle-free floor) one miss is enough.
+  int misses_to_remove = 2;
+  double view_margin = 0.05;     // m, tolerance for the visible region's edge
+  // Uncertainty growth per step by odometry noise (seed 000 section 2, dead reckoning).
+  double odometry_sigma_per_m = 0.01;        // m of position sigma per m travelled
+  double odometry_sigma_yaw_per_rad = 0.02;  // rad of yaw sigma per rad turned
+  double odometry_sigma_yaw_per_m = 0.005;   // rad of yaw sigma per m travelled
+  // A fused sigma never falls below this, so that one lucky frame cannot make a track overconfident.
+  double min_sigma_pos = 0.002;   // m
+  double min_sigma_size = 0.002;  // m
+  double min_sigma_yaw = 0.002;   // rad
+
+  std::string Validate() const;
+};
+
+// What one scene analysis delivered, all in the current S_F.
+struct MapObservation {
+  std::vector<Obstacle> obstacles;  // reconstructed obstacles with their 1-sigma uncertainties
+  Polygon2 visible_F;               // the camera's field of view on the floor (where obstacles would be seen)
+  Polygon2 free_region_F;           // obstacle-free floor seen (may be empty)
+  Polygon2 boundary_F;              // walking area boundary seen (empty: keep the previous one)
+};
+
+struct MapUpdateStats {
+  int added = 0;
+  int fused = 0;
+  int removed = 0;
+  std::vector<int> removed_ids;
+};
+
+class LocalMap {
+ public:
+  explicit LocalMap(MapOptions options = {});
+
+  // Fuses one frame's observations (inverse-variance weighting, so the uncertainty shrinks with every
+  // confirming observation), keeps obstacles out of view, removes those whose place is seen empty again.
+  // Throws std::invalid_argument on non-finite input (a broken precondition of the caller).
+  MapUpdateStats Update(const MapObservation& observation);
+
+  // Moves everything into the new stance foot frame: X_F1 = X_F0F1^-1 * X_F0, z -= dz; the uncertainty
+  // grows by the odometry noise of the step.
+  void MoveToNextFoot(const Odometry& odometry);
+
+  const std::vector<Obstacle>& obstacles() const { return obstacles_; }
+  const Polygon2& boundary() const { return boundary_F_; }
+  const MapOptions& options() const { return options_; }
+  void Clear();
+
+ private:
+  struct TrackState {
+    int misses = 0;
+    double class_weight[3] = {0, 0, 0};  // inverse-variance votes per ObstacleClass
+  };
+  MapOptions options_;
+  std::vector<Obstacle> obstacles_;
+  std::vector<TrackState> state_;  // parallel to obstacles_
+  Polygon2 boundary_F_;
+  int next_id_ = 0;
+};
+
+// Maps an obstacle given in frame A into frame B, with X_BA the pose of A in B (exact inverse pairs).
+Obstacle TransformObstacle(const Obstacle& o_A, const Pose2& X_BA, double dz_BA);
+
+}  // namespace guidance

@@ -1,0 +1,84 @@
+#pragma once
+// The reactive step-sequence planner (seed 001 section 4): searches the walking-primitive graph for a
+// sequence that passes the next obstacle (straight walking, objective eq. (5)) or reaches the goal through
+// the waypoints (a robot that side-steps and turns), checking every foothold and every swing against the
+// map. Only the first step is meant to be executed; the caller replans after every step.
+#include "guidance/core/robot.h"
+#include "guidance/core/types.h"
+#include "guidance/geometry/polygon.h"
+#include "guidance/planning/step_checker.h"
+
+#include <Eigen/Core>
+
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace guidance {
+
+struct PlannerOptions {
+  CheckOptions check;
+  int max_steps = 14;                    // straight search: longest sequence considered (steps)
+  int horizon_steps = 12;                // goal search: sequences end here, scored by cost + heuristic
+  double nominal_distance_factor = 3.0;  // D_s = factor * l_n: nominal steps while no obstacle is closer
+  int nominal_steps = 3;                 // steps returned in nominal mode (only the first is executed)
+  double corridor_margin = 0.05;         // m, lateral slack of the straight walking lane
+  int deadline_check_interval = 16;      // node expansions between clock reads
+  long max_nodes = 2'000'000;            // expansions before the search gives up like at a deadline
+  double key_quantum = 1e-6;             // m and rad: states closer than this are the same state
+  double ratio_tolerance = 1e-12;        // Dinkelbach iterations stop when F(rho) > -tolerance
+  int max_ratio_iterations = 60;
+  std::string Validate() const;
+};
+
+struct PlanRequest {
+  Foot stance = Foot::kLeft;             // the foot standing at the origin of S_F
+  double previous_step_length = 0.0;     // l_0 (m): length of the primitive that put the stance foot here
+  std::optional<Pose2> swing_pose;       // current swing foot in S_F; default (-l_0, -+stance_width, 0)
+  std::optional<double> swing_z;         // default: the surface under the swing foot
+  std::optional<Eigen::Vector2d> goal;   // S_F; required for a robot that side-steps and turns
+  double goal_tolerance = 0.15;          // m, the feet's midpoint within this of a target reaches it
+  std::vector<Eigen::Vector2d> waypoints;  // S_F, visited in order before the goal
+  std::vector<Obstacle> obstacles;       // the map, S_F
+  Polygon2 area_F;                       // walking area, S_F; empty = unknown (no area check)
+  double deadline_ms = 0.0;              // wall time for this call; <= 0: none
+};
+
+struct PlannedStep {
+  Foot foot = Foot::kLeft;  // the foot that swings
+  Pose2 pose;               // its new foothold in the request's S_F
+  double z = 0.0;           // m, surface it lands on, in S_F
+  std::string primitive;
+  int primitive_index = -1;
+  double clearance = 0.0;   // m, c of the primitive
+  double apex_z = 0.0;      // m, sole height at the top of the swing (SwingProfile)
+  int surface = -1;         // -1 floor, else 1000 * staircase id + tread index
+};
+
+struct PlanResult {
+  enum class Status { kFound, kNominal, kDeadline, kBlocked, kInvalidInput };
+  Status status = Status::kInvalidInput;
+  std::vector<PlannedStep> steps;  // in order; empty when none
+  double cost = 0.0;       // straight: eq. (5) cost per distance; goal search: sum of k (+ heuristic at the horizon)
+  long nodes_expanded = 0;
+  long edges_checked = 0;  // collision checks made (stance + swing), cached ones not counted
+  double planning_ms = 0.0;
+  bool reaches_target = false;  // the sequence passes the obstacle / reaches the goal (not cut by the horizon)
+  Refusal refusal;         // blocked (or deadline): the most advanced refusal, for a person
+  std::string message;     // invalid input: what is wrong
+};
+const char* Name(PlanResult::Status s);
+
+// What is wrong with a request (empty = valid).
+std::string ValidateRequest(const PlanRequest& request, const RobotModel& robot);
+
+// The planner: memoised depth-first search (straight) or A* with lazy collision checks (goal search).
+PlanResult PlanSteps(const PlanRequest& request, const RobotModel& robot, const PlannerOptions& options);
+// The same problems by plain exhaustive enumeration of the primitive tree (no memo, no bounds, no cache):
+// the reference the fast search is tested against. Ignores the deadline.
+PlanResult PlanStepsExhaustive(const PlanRequest& request, const RobotModel& robot, const PlannerOptions& options);
+
+// The first step as a command (kStand with the reason when there is none).
+StepCommand ToStepCommand(const PlanResult& result);
+
+}  // namespace guidance

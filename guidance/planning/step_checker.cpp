@@ -1,0 +1,305 @@
+#include "guidance/planning/step_checker.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+namespace guidance {
+namespace {
+
+double Cross(const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return a.x() * b.y() - a.y() * b.x(); }
+
+Polygon2 FootCorners(const Pose2& p, const FootGeometry& foot) {
+  return RectangleCorners(p.p(), p.yaw, foot.length, foot.width);
+}
+
+// Corners of an extent [xmin, xmax] x [ymin, ymax] given in `frame`, counter-clockwise.
+Polygon2 ExtentCorners(const Pose2& frame, double xmin, double xmax, double ymin, double ymax) {
+  return {frame.Apply({xmin, ymin}), frame.Apply({xmax, ymin}), frame.Apply({xmax, ymax}), frame.Apply({xmin, ymax})};
+}
+
+std::string Fmt(double v) {
+  std::ostringstream s;
+  s.precision(3);
+  s << v;
+  return s.str();
+}
+
+}  // namespace
+
+const char* Name(RefusalKind k) {
+  switch (k) {
+    case RefusalKind::kNone: return "none";
+    case RefusalKind::kSwing: return "swing";
+    case RefusalKind::kStance: return "stance";
+    case RefusalKind::kArea: return "area";
+    case RefusalKind::kLimit: return "limit";
+    case RefusalKind::kLengthChange: return "length_change";
+  }
+  return "?";
+}
+
+std::string CheckOptions::Validate() const {
+  auto bad = [](double v) { return !std::isfinite(v) || v < 0; };
+  if (bad(k_sigma)) return "planner: k_sigma must be finite and >= 0";
+  if (bad(support_margin)) return "planner: support_margin must be finite and >= 0 m";
+  if (bad(area_margin)) return "planner: area_margin must be finite and >= 0 m";
+  if (bad(sweep_skin) || sweep_skin > 0.01) return "planner: sweep_skin must be in [0, 0.01] m";
+  if (!(max_sweep_yaw_step > 0) || !std::isfinite(max_sweep_yaw_step)) return "planner: max_sweep_yaw_step must be > 0 rad";
+  if (bad(limit_tolerance)) return "planner: limit_tolerance must be >= 0 m";
+  if (!(bullet_margin > 0) || bullet_margin > 0.01) return "planner: bullet_margin must be in (0, 0.01] m";
+  return {};
+}
+
+bool ConvexOverlap(const Polygon2& a, const Polygon2& b) {
+  auto separated = [](const Polygon2& p, const Polygon2& q) {
+    const double orient = SignedArea(p) >= 0 ? 1.0 : -1.0;
+    for (size_t i = 0, n = p.size(); i < n; ++i) {
+      const Eigen::Vector2d e = p[(i + 1) % n] - p[i];
+      // q entirely on the outer side of edge i of p.
+      bool all_out = true;
+      for (const auto& v : q)
+        if (orient * Cross(e, v - p[i]) >= 0) { all_out = false; break; }
+      if (all_out) return true;
+    }
+    return false;
+  };
+  return !separated(a, b) && !separated(b, a);
+}
+
+Polygon2 ConvexHull(Polygon2 pts) {
+  std::sort(pts.begin(), pts.end(), [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+    return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
+  });
+  if (pts.size() < 3) return pts;
+  Polygon2 h(2 * pts.size());
+  size_t k = 0;
+  for (size_t i = 0; i < pts.size(); ++i) {
+    while (k >= 2 && Cross(h[k - 1] - h[k - 2], pts[i] - h[k - 2]) <= 0) --k;
+    h[k++] = pts[i];
+  }
+  for (size_t i = pts.size() - 1, t = k + 1; i > 0; --i) {
+    while (k >= t && Cross(h[k - 1] - h[k - 2], pts[i - 1] - h[k - 2]) <= 0) --k;
+    h[k++] = pts[i - 1];
+  }
+  h.resize(k - 1);
+  return h;
+}
+
+std::vector<SweepPose> SwingProfile(const Foothold& from, const Foothold& to, double apex_z,
+                                    const SecurityMargins& m) {
+  const double L = (to.pose.p() - from.pose.p()).norm();
+  const double db = std::max(m.delta_b, 0.0), da = std::max(m.delta_a, 0.0);
+  double ub = 0.5, ua = 0.5;  // fractions of the travel where the rise ends and the descent begins
+  if (L > 1e-9 && db + da > 0) {
+    const double scale = std::min(1.0, L / (db + da));
+    ub = db * scale / L;
+    ua = 1.0 - da * scale / L;
+  }
+  const double dyaw = WrapAngle(to.pose.yaw - from.pose.yaw);
+  auto at = [&](double u, double z) {
+    return SweepPose{from.pose.x + u * (to.pose.x - from.pose.x), from.pose.y + u * (to.pose.y - from.pose.y), z,
+                     from.pose.yaw + u * dyaw};
+  };
+  std::vector<SweepPose> path{at(0, from.z), at(ub, apex_z)};
+  if (ua > ub + 1e-12) path.push_back(at(ua, apex_z));
+  path.push_back(at(1, to.z));
+  return path;
+}
+
+StepChecker::StepChecker(const std::vector<Obstacle>& obstacles, const Polygon2& area_F, const RobotModel& robot,
+                         const CheckOptions& options, const Eigen::Vector2d& viewpoint_F)
+    : robot_(robot), options_(options), area_F_(area_F) {
+  const SecurityMargins& mg = robot.margins;
+  std::vector<CollisionBox> boxes;
+  for (const Obstacle& o : obstacles) {
+    // 1-sigma uncertainty of an edge: the base position, half the size, and the yaw over the half diagonal.
+    const double half_diag = 0.5 * std::hypot(o.length, o.width);
+    const double sigma_edge = std::sqrt(o.sigma_pos * o.sigma_pos + 0.25 * o.sigma_size * o.sigma_size +
+                                        (half_diag * o.sigma_yaw) * (half_diag * o.sigma_yaw));
+    const double grow = options.k_sigma * sigma_edge;
+    const Eigen::Vector2d v = o.pose.Inverse().Apply(viewpoint_F);  // viewpoint in the obstacle frame
+    const double hl = 0.5 * o.length, hw = 0.5 * o.width;
+    auto add = [&](int part, double xmin, double xmax, double ymin, double ymax, double z_top, double z_top_enl) {
+      Solid s;
+      s.id = o.id;
+      s.part = part;
+      s.cls = o.cls;
+      s.frame = o.pose;
+      s.xmin = xmin, s.xmax = xmax, s.ymin = ymin, s.ymax = ymax;
+      // Seed 001 Fig. 3: eps1 on the faces the robot approaches (those it sees), eps2 behind.
+      s.exmin = xmin - ((v.x() < xmin ? mg.eps1 : mg.eps2) + grow);
+      s.exmax = xmax + ((v.x() > xmax ? mg.eps1 : mg.eps2) + grow);
+      s.eymin = ymin - ((v.y() < ymin ? mg.eps1 : mg.eps2) + grow);
+      s.eymax = ymax + ((v.y() > ymax ? mg.eps1 : mg.eps2) + grow);
+      s.z_base = o.z;
+      s.z_top = z_top;
+      s.z_top_enlarged = z_top_enl;
+      s.length_along = std::min(o.length, o.width);
+      s.grow = grow;
+      s.enlarged = ExtentCorners(o.pose, s.exmin, s.exmax, s.eymin, s.eymax);
+      CollisionBox b;
+      b.id = o.id;
+      b.part = part;
+      const Eigen::Vector2d c = o.pose.Apply({0.5 * (s.exmin + s.exmax), 0.5 * (s.eymin + s.eymax)});
+      b.x = c.x(), b.y = c.y(), b.yaw = o.pose.yaw;
+      b.half_length = 0.5 * (s.exmax - s.exmin);
+      b.half_width = 0.5 * (s.eymax - s.eymin);
+      b.z_min = o.z - 0.05;  // reaches below the floor so that nothing slips under it
+      b.z_max = z_top_enl;
+      solids_.push_back(std::move(s));
+      boxes.push_back(b);
+    };
+    if (o.cls == ObstacleClass::kStairs) {
+      // Staircase: block i spans from the start of tread i to the staircase's end (x climbing).
+      double x0 = -hl, z = o.z;
+      if (o.steps.empty()) {
+        add(0, -hl, hl, -hw, hw, o.z + o.height, o.z + o.height);
+      } else {
+        for (size_t i = 0; i < o.steps.size(); ++i) {
+          z += o.steps[i].rise;
+          if (x0 < hl - 1e-9) add(static_cast<int>(i), x0, hl, -hw, hw, z, z);  // tread tops: not raised
+          x0 += o.steps[i].depth;
+        }
+      }
+      // Standing on this staircase: its base is the floor.
+      if (std::abs(v.x()) <= hl && std::abs(v.y()) <= hw) floor_z_ = o.z;
+    } else {
+      add(0, -hl, hl, -hw, hw, o.z + o.height, o.z + o.height + options.k_sigma * o.sigma_size);
+    }
+  }
+  world_ = std::make_unique<CollisionWorld>(boxes, options.bullet_margin);
+}
+
+Foothold StepChecker::SurfaceAt(const Pose2& pose) const {
+  Foothold f{pose, floor_z_, -1};
+  for (const Solid& s : solids_) {
+    if (s.cls != ObstacleClass::kStairs) continue;
+    const Eigen::Vector2d q = s.frame.Inverse().Apply(pose.p());
+    if (q.x() >= s.xmin && q.x() <= s.xmax && q.y() >= s.ymin && q.y() <= s.ymax && s.z_top > f.z)
+      f.z = s.z_top, f.surface = 1000 * s.id + s.part;
+  }
+  return f;
+}
+
+StanceResult StepChecker::CheckStance(const Pose2& pose) const {
+  StanceResult r;
+  r.foothold = {pose, floor_z_, -1};
+  const Polygon2 foot = FootCorners(pose, robot_.foot);
+  if (area_F_.size() >= 3) {
+    for (const auto& c : foot)
+      if (!PointInPolygon(area_F_, c) || DistanceToBoundary(area_F_, c) < options_.area_margin) {
+        r.refusal = {RefusalKind::kArea, -1, "", "foot outside the walking area (margin " + Fmt(options_.area_margin) + " m)"};
+        return r;
+      }
+  }
+  // The highest staircase block whose enlarged footprint the foot touches is its only possible support.
+  const Solid* support = nullptr;
+  for (const Solid& s : solids_) {
+    if (!ConvexOverlap(foot, s.enlarged)) continue;
+    if (s.cls != ObstacleClass::kStairs) {
+      r.refusal = {RefusalKind::kStance, s.id, "", "foot on obstacle " + std::to_string(s.id) + " or its margin"};
+      return r;
+    }
+    if (support != nullptr && support->id != s.id) {
+      r.refusal = {RefusalKind::kStance, s.id, "", "foot across two staircases"};
+      return r;
+    }
+    if (support == nullptr || s.z_top > support->z_top) support = &s;
+  }
+  if (support != nullptr) {
+    // Fully on this tread: inside the block shrunk by the support margin (never straddling a riser).
+    const double m = options_.support_margin + support->grow;
+    const Pose2 inv = support->frame.Inverse();
+    for (const auto& c : foot) {
+      const Eigen::Vector2d q = inv.Apply(c);
+      if (q.x() < support->xmin + m || q.x() > support->xmax - m || q.y() < support->ymin + m ||
+          q.y() > support->ymax - m) {
+        r.refusal = {RefusalKind::kStance, support->id, "",
+                     "foot straddles the edge of step " + std::to_string(support->part + 1) + " of staircase " +
+                         std::to_string(support->id)};
+        return r;
+      }
+    }
+    r.foothold.z = support->z_top;
+    r.foothold.surface = 1000 * support->id + support->part;
+  }
+  r.ok = true;
+  return r;
+}
+
+SwingResult StepChecker::CheckSwing(const Foothold& from, const Foothold& to, double clearance) const {
+  SwingResult r;
+  const RobotLimits& lim = robot_.limits;
+  const double rise = std::abs(to.z - from.z);
+  if (rise > 1e-9 && rise > lim.max_rise + options_.limit_tolerance) {
+    r.refusal = {RefusalKind::kLimit, -1, "", "rise " + Fmt(rise) + " m over max_rise " + Fmt(lim.max_rise) + " m"};
+    return r;
+  }
+  Polygon2 pts = FootCorners(from.pose, robot_.foot);
+  const Polygon2 b = FootCorners(to.pose, robot_.foot);
+  pts.insert(pts.end(), b.begin(), b.end());
+  const Polygon2 corridor = ConvexHull(pts);
+  if (area_F_.size() >= 3) {
+    for (const auto& c : corridor)
+      if (!PointInPolygon(area_F_, c)) {
+        r.refusal = {RefusalKind::kArea, -1, "", "swing leaves the walking area"};
+        return r;
+      }
+  }
+  // Seed 001 Fig. 3: the swing clears the highest obstacle under its path by c.
+  const double ground = std::max(from.z, to.z);
+  double top = ground;
+  for (const Solid& s : solids_) {
+    if (!ConvexOverlap(corridor, s.enlarged)) continue;
+    if (s.cls == ObstacleClass::kStepOver) {
+      const double h = s.z_top - s.z_base;
+      if (h > lim.max_step_over_height + options_.limit_tolerance ||
+          s.length_along > lim.max_step_over_length + options_.limit_tolerance) {
+        r.refusal = {RefusalKind::kLimit, s.id, "",
+                     "obstacle " + std::to_string(s.id) + " (" + Fmt(s.length_along) + " x " + Fmt(h) +
+                         " m) exceeds the step-over limit " + Fmt(lim.max_step_over_length) + " x " +
+                         Fmt(lim.max_step_over_height) + " m"};
+        return r;
+      }
+      top = std::max(top, s.z_top_enlarged);
+    } else if (s.cls == ObstacleClass::kStairs) {
+      top = std::max(top, s.z_top);
+    }
+    // go_around obstacles are never lifted over: if the sweep meets one, it collides.
+  }
+  r.apex_z = top + clearance;
+  // The swept box: constant yaw per piece, grown by what the turn of that piece could add at a corner.
+  const std::vector<SweepPose> profile = SwingProfile(from, to, r.apex_z, robot_.margins);
+  const double dyaw = std::abs(WrapAngle(to.pose.yaw - from.pose.yaw));
+  const int pieces = std::max(1, static_cast<int>(std::ceil(dyaw / options_.max_sweep_yaw_step)));
+  const double piece_turn = dyaw / pieces;
+  const double grow = 0.5 * std::hypot(robot_.foot.length, robot_.foot.width) * piece_turn * 0.5;
+  const double skin = options_.sweep_skin;
+  for (size_t i = 0; i + 1 < profile.size(); ++i) {
+    for (int k = 0; k < pieces; ++k) {
+      auto lerp = [&](double u) {
+        const SweepPose &a = profile[i], &c = profile[i + 1];
+        return SweepPose{a.x + u * (c.x - a.x), a.y + u * (c.y - a.y), a.z + u * (c.z - a.z) + skin,
+                         a.yaw + u * (c.yaw - a.yaw)};
+      };
+      SweepPose p0 = lerp(static_cast<double>(k) / pieces), p1 = lerp(static_cast<double>(k + 1) / pieces);
+      const double mid_yaw = 0.5 * (p0.yaw + p1.yaw);
+      p0.yaw = p1.yaw = mid_yaw;
+      const SweepHit hit = world_->Sweep({p0, p1}, 0.5 * robot_.foot.length + grow, 0.5 * robot_.foot.width + grow,
+                                   robot_.foot.height);
+      if (hit.hit) {
+        r.refusal = {RefusalKind::kSwing, hit.id, "",
+                     "swing foot hits obstacle " + std::to_string(hit.id) +
+                         (hit.part > 0 ? " (step " + std::to_string(hit.part + 1) + ")" : std::string()) +
+                         " in phase " + (i == 0 ? "lift" : (i + 2 == profile.size() ? "set-down" : "transfer"))};
+        return r;
+      }
+    }
+  }
+  r.ok = true;
+  return r;
+}
+
+}  // namespace guidance

@@ -1,0 +1,305 @@
+// The planner on the seeds' situations, closed loop (plan, execute the first step exactly, replan) with
+// perfect knowledge; every executed step is checked by the independent geometric test.
+#include "guidance/planning/planner.h"
+#include "guidance/planning/primitives.h"
+#include "guidance/map/local_map.h"
+#include "independent_check.h"
+#include "test_robots.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+namespace guidance {
+namespace {
+
+using testing::Bart;
+using testing::Box;
+using testing::Johnnie;
+using testing::Stairs;
+
+struct Walker {
+  RobotModel robot;
+  PlannerOptions options;
+  std::vector<Obstacle> world;      // S_0
+  Polygon2 area_W;                  // S_0
+  std::vector<Eigen::Vector2d> waypoints_W;
+  std::optional<Eigen::Vector2d> goal_W;
+  // Robot state in the world.
+  Pose2 X_WF;                       // stance foot
+  double stance_z = 0.0;
+  Foot stance = Foot::kLeft;
+  Pose2 swing_W;
+  double swing_z = 0.0;
+  double last_length = 0.0;
+  std::vector<PlanResult> results;
+  std::vector<PlannedStep> executed_W;  // poses in S_0
+  std::string failure;
+
+  void Init() { swing_W = X_WF.Compose({-last_length, -robot.stance_width, 0.0}); }
+
+  PlanRequest Request() const {
+    PlanRequest req;
+    const Pose2 X_FW = X_WF.Inverse();
+    req.stance = stance;
+    req.previous_step_length = last_length;
+    req.swing_pose = X_FW.Compose(swing_W);
+    req.swing_z = swing_z - stance_z;
+    for (const Obstacle& o : world) req.obstacles.push_back(TransformObstacle(o, X_FW, -stance_z));
+    for (const auto& p : area_W) req.area_F.push_back(X_FW.Apply(p));
+    for (const auto& w : waypoints_W) req.waypoints.push_back(X_FW.Apply(w));
+    if (goal_W) req.goal = X_FW.Apply(*goal_W);
+    return req;
+  }
+
+  // One cycle; false when the robot stands (blocked, deadline or nothing to do).
+  bool Step() {
+    const PlanRequest req = Request();
+    PlanResult res = PlanSteps(req, robot, options);
+    results.push_back(res);
+    if (res.steps.empty()) return false;
+    const PlannedStep& s = res.steps.front();
+    // Check the executed step independently, in S_F.
+    const auto solids = testing::RawSolids(req.obstacles);
+    const double floor_z = -stance_z;
+    const auto st = testing::CheckStanceIndependent(s.pose, s.z, floor_z, solids, robot.foot);
+    const auto sw = testing::CheckSwingIndependent(*req.swing_pose, *req.swing_z, s.pose, s.z, s.apex_z, solids, robot);
+    if (st.any || sw.any) {
+      failure = st.what + sw.what;
+      return false;
+    }
+    const Pose2 new_W = X_WF.Compose(s.pose);
+    PlannedStep w = s;
+    w.pose = new_W;
+    w.z = stance_z + s.z;
+    executed_W.push_back(w);
+    swing_W = X_WF;
+    swing_z = stance_z;
+    X_WF = new_W;
+    stance_z = w.z;
+    stance = Other(stance);
+    last_length = robot.primitives[static_cast<size_t>(s.primitive_index)].length;
+    return true;
+  }
+
+  Eigen::Vector2d Midpoint() const { return 0.5 * (X_WF.p() + swing_W.p()); }
+};
+
+Polygon2 Rect(double x0, double x1, double y0, double y1) { return {{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}}; }
+
+TEST(PrimitiveGraph, BartHasSeed001Primitives) {
+  const RobotModel bart = Bart();
+  ASSERT_EQ(bart.primitives.size(), 15u);  // 0.08..0.12 and 0.29..0.38 by 0.01
+  const PrimitiveGraph g = BuildPrimitiveGraph(bart);
+  ASSERT_EQ(g.nodes.size(), 15u);
+  // From l_I = 0.38 every short step changes the length by more than 0.25: only 0.29..0.38 follow.
+  const auto& out = g.Successors(0.38);
+  for (int i : out) EXPECT_LE(std::abs(bart.primitives[static_cast<size_t>(i)].length - 0.38), 0.25 + 1e-9);
+  EXPECT_EQ(out.size(), 10u);
+  EXPECT_EQ(g.Successors(0.32).size(), 15u);  // 0.32 - 0.08 = 0.24
+  EXPECT_EQ(g.Successors(0.08).size(), 10u);  // 0.08..0.12 and 0.29..0.33
+}
+
+TEST(Planner, BartNominalFarFromObstacles) {
+  Walker w{Bart()};
+  w.world = {Box(1, ObstacleClass::kStepOver, 5.0, 0.0, 0.0, 0.05, 0.8, 0.02)};
+  w.last_length = 0.30;
+  w.Init();
+  const PlanResult r = PlanSteps(w.Request(), w.robot, w.options);
+  EXPECT_EQ(r.status, PlanResult::Status::kNominal);
+  ASSERT_FALSE(r.steps.empty());
+  EXPECT_NEAR(r.steps[0].pose.x, 0.32, 1e-12);           // l_n
+  EXPECT_NEAR(r.steps[0].pose.y, -0.16, 1e-12);          // right foot swings (stance left)
+  EXPECT_EQ(r.steps[0].foot, Foot::kRight);
+}
+
+TEST(Planner, BartStepsOverRibbonClosedLoop) {
+  Walker w{Bart()};
+  const double x0 = 2.0;
+  w.world = {Box(1, ObstacleClass::kStepOver, x0 + 0.025, 0.08, 0.0, 0.05, 0.8, 0.02)};
+  w.last_length = 0.32;
+  w.Init();
+  int found = 0;
+  for (int i = 0; i < 20 && w.X_WF.x < x0 + 1.0; ++i) {
+    ASSERT_TRUE(w.Step()) << "cycle " << i << ": " << Name(w.results.back().status) << " "
+                          << w.results.back().refusal.detail << w.failure;
+    found += w.results.back().status == PlanResult::Status::kFound;
+  }
+  EXPECT_GT(found, 0);  // the search (not only nominal steps) was used in front of the ribbon
+  // Both feet ended beyond the ribbon, and one step strode over it.
+  EXPECT_GT(w.X_WF.x - 0.1, x0 + 0.05);
+  EXPECT_GT(w.swing_W.x - 0.1, x0 + 0.05);
+  bool strode = false;
+  for (size_t i = 2; i < w.executed_W.size(); ++i)
+    strode = strode || (w.executed_W[i - 2].pose.x + 0.1 < x0 && w.executed_W[i].pose.x - 0.1 > x0 + 0.05);
+  EXPECT_TRUE(strode);
+}
+
+TEST(Planner, BartBlockedByHighBoxAndGoesOnWhenRemoved) {
+  Walker w{Bart()};
+  w.world = {Box(7, ObstacleClass::kGoAround, 1.5, 0.08, 0.0, 0.4, 0.5, 0.3)};
+  w.last_length = 0.32;
+  w.Init();
+  bool blocked = false;
+  for (int i = 0; i < 20; ++i)
+    if (!w.Step()) {
+      blocked = true;
+      break;
+    }
+  ASSERT_TRUE(blocked);
+  ASSERT_TRUE(w.failure.empty()) << w.failure;
+  const PlanResult& r = w.results.back();
+  EXPECT_EQ(r.status, PlanResult::Status::kBlocked);
+  EXPECT_EQ(r.refusal.obstacle_id, 7);
+  EXPECT_FALSE(r.refusal.primitive.empty());
+  EXPECT_LT(w.X_WF.x + 0.1, 1.3);  // stopped in front of it
+  // The same box classed step_over is refused by the robot's limit, naming it.
+  w.world[0].cls = ObstacleClass::kStepOver;
+  const PlanResult r2 = PlanSteps(w.Request(), w.robot, w.options);
+  EXPECT_EQ(r2.status, PlanResult::Status::kBlocked);
+  EXPECT_EQ(r2.refusal.obstacle_id, 7);
+  // Removed: walks on.
+  w.world.clear();
+  EXPECT_TRUE(w.Step());
+  EXPECT_EQ(w.results.back().status, PlanResult::Status::kNominal);
+}
+
+TEST(Planner, JohnnieStepsOverBarrierClosedLoop) {
+  Walker w{Johnnie()};
+  const double x0 = 1.6;
+  w.world = {Box(3, ObstacleClass::kStepOver, x0 + 0.02, 0.1, 0.0, 0.04, 0.8, 0.08)};
+  w.goal_W = Eigen::Vector2d(3.2, 0.1);
+  w.area_W = Rect(-1, 5, -1.5, 1.5);
+  w.last_length = 0.0;
+  w.Init();
+  for (int i = 0; i < 30; ++i) {
+    if ((w.Midpoint() - *w.goal_W).norm() <= 0.15) break;
+    ASSERT_TRUE(w.Step()) << "cycle " << i << ": " << Name(w.results.back().status) << " "
+                          << w.results.back().refusal.detail << w.failure;
+  }
+  EXPECT_LE((w.Midpoint() - *w.goal_W).norm(), 0.15);
+  bool strode = false;
+  for (size_t i = 2; i < w.executed_W.size(); ++i)
+    strode = strode || (w.executed_W[i].pose.x - 0.11 > x0 + 0.04 && w.executed_W[i - 2].pose.x + 0.11 < x0);
+  EXPECT_TRUE(strode);
+  for (const auto& s : w.executed_W) EXPECT_NEAR(s.z, 0.0, 1e-12);
+}
+
+TEST(Planner, JohnnieWalksAroundBoxClosedLoop) {
+  Walker w{Johnnie()};
+  w.world = {Box(4, ObstacleClass::kGoAround, 1.5, 0.1, 0.0, 0.4, 0.5, 0.45)};
+  w.goal_W = Eigen::Vector2d(3.0, 0.1);
+  w.area_W = Rect(-1, 5, -1.5, 1.5);
+  w.Init();
+  double max_dev = 0;
+  for (int i = 0; i < 40; ++i) {
+    if ((w.Midpoint() - *w.goal_W).norm() <= 0.15) break;
+    ASSERT_TRUE(w.Step()) << "cycle " << i << ": " << Name(w.results.back().status) << " "
+                          << w.results.back().refusal.detail << w.failure;
+    max_dev = std::max(max_dev, std::abs(w.X_WF.y - 0.1));
+  }
+  EXPECT_LE((w.Midpoint() - *w.goal_W).norm(), 0.15);
+  EXPECT_GT(max_dev, 0.25 + 0.06);  // it went around the 0.5 m wide box, not through it
+}
+
+TEST(Planner, JohnnieClimbsThreeStepStaircaseClosedLoop) {
+  Walker w{Johnnie()};
+  w.world = {Stairs(5, 1.2, 0.1, 1.0, {{0.30, 0.06}, {0.30, 0.06}, {0.60, 0.06}})};
+  w.goal_W = Eigen::Vector2d(1.2 + 0.6 + 0.3, 0.1);
+  w.area_W = Rect(-1, 3.0, -1.5, 1.5);
+  w.Init();
+  for (int i = 0; i < 30; ++i) {
+    if ((w.Midpoint() - *w.goal_W).norm() <= 0.15) break;
+    ASSERT_TRUE(w.Step()) << "cycle " << i << ": " << Name(w.results.back().status) << " "
+                          << w.results.back().refusal.detail << w.failure;
+  }
+  EXPECT_LE((w.Midpoint() - *w.goal_W).norm(), 0.15);
+  EXPECT_NEAR(w.stance_z, 0.18, 1e-9);
+  EXPECT_NEAR(w.swing_z, 0.18, 1e-9);
+  // Every rise it made was one tread (0.06) or none.
+  double prev = 0.0;
+  bool on_tread[3] = {false, false, false};
+  for (const auto& s : w.executed_W) {
+    EXPECT_TRUE(std::abs(s.z - prev) < 1e-9 || std::abs(std::abs(s.z - prev) - 0.06) < 1e-9 ||
+                std::abs(std::abs(s.z - prev) - 0.12) < 1e-9);
+    for (int k = 0; k < 3; ++k) on_tread[k] = on_tread[k] || std::abs(s.z - 0.06 * (k + 1)) < 1e-9;
+    prev = s.z;
+  }
+  EXPECT_TRUE(on_tread[2]);
+}
+
+TEST(Planner, InvalidInputIsAValue) {
+  const RobotModel bart = Bart();
+  PlanRequest req;
+  req.previous_step_length = std::numeric_limits<double>::quiet_NaN();
+  PlanResult r = PlanSteps(req, bart, {});
+  EXPECT_EQ(r.status, PlanResult::Status::kInvalidInput);
+  EXPECT_NE(r.message.find("previous_step_length"), std::string::npos);
+  req.previous_step_length = 0.3;
+  req.obstacles = {Box(1, ObstacleClass::kGoAround, 1, 0, 0, -0.2, 0.3, 0.2)};
+  r = PlanSteps(req, bart, {});
+  EXPECT_EQ(r.status, PlanResult::Status::kInvalidInput);
+  EXPECT_NE(r.message.find("obstacle 0"), std::string::npos);
+  req.obstacles.clear();
+  req.area_F = {{0, 0}, {1, 1}};
+  EXPECT_EQ(PlanSteps(req, bart, {}).status, PlanResult::Status::kInvalidInput);
+  RobotModel broken = bart;
+  broken.primitives.clear();
+  req.area_F.clear();
+  EXPECT_EQ(PlanSteps(req, broken, {}).status, PlanResult::Status::kInvalidInput);
+  PlannerOptions bad;
+  bad.max_steps = 0;
+  r = PlanSteps(req, bart, bad);
+  EXPECT_EQ(r.status, PlanResult::Status::kInvalidInput);
+  EXPECT_NE(r.message.find("max_steps"), std::string::npos);
+}
+
+TEST(Planner, DeadlineReturnsBestSoFarOrNothing) {
+  Walker w{Johnnie()};
+  w.world = {Box(4, ObstacleClass::kGoAround, 1.5, 0.1, 0.0, 0.4, 0.5, 0.45)};
+  w.goal_W = Eigen::Vector2d(3.0, 0.1);
+  w.Init();
+  PlanRequest req = w.Request();
+  req.deadline_ms = 1e-6;  // expires at the first clock read
+  PlannerOptions o;
+  o.deadline_check_interval = 1;
+  const PlanResult r = PlanSteps(req, w.robot, o);
+  EXPECT_EQ(r.status, PlanResult::Status::kDeadline);
+  EXPECT_TRUE(r.steps.empty());
+  EXPECT_EQ(ToStepCommand(r).kind, StepCommand::Kind::kStand);
+  // With a little time it returns a safe partial sequence or the full one.
+  req.deadline_ms = 0.5;
+  o.deadline_check_interval = 4;
+  const PlanResult r2 = PlanSteps(req, w.robot, o);
+  EXPECT_TRUE(r2.status == PlanResult::Status::kDeadline || r2.status == PlanResult::Status::kFound);
+  EXPECT_LT(r2.planning_ms, 50.0);
+  // bart: deadline before the first complete Dinkelbach pass -> nothing.
+  Walker b{Bart()};
+  b.world = {Box(1, ObstacleClass::kStepOver, 0.6, 0.08, 0.0, 0.05, 0.8, 0.02)};
+  b.last_length = 0.32;
+  b.Init();
+  PlanRequest rb = b.Request();
+  rb.deadline_ms = 1e-6;
+  const PlanResult r3 = PlanSteps(rb, b.robot, o);
+  EXPECT_EQ(r3.status, PlanResult::Status::kDeadline);
+  EXPECT_TRUE(r3.steps.empty());
+}
+
+TEST(Planner, StaysInsideWalkingArea) {
+  Walker w{Bart()};
+  w.area_W = Rect(-1, 1.0, -0.5, 0.5);
+  w.last_length = 0.32;
+  w.Init();
+  const PlanResult r = PlanSteps(w.Request(), w.robot, w.options);
+  ASSERT_EQ(r.status, PlanResult::Status::kNominal);
+  for (const auto& s : r.steps) EXPECT_LE(s.pose.x + 0.1, 1.0 - w.options.check.area_margin + 1e-12);
+  // Facing the area's edge at once: nothing fits, blocked by the area.
+  w.area_W = Rect(-1, 0.2, -0.5, 0.5);
+  const PlanResult r2 = PlanSteps(w.Request(), w.robot, w.options);
+  EXPECT_EQ(r2.status, PlanResult::Status::kBlocked);
+  EXPECT_EQ(r2.refusal.kind, RefusalKind::kArea);
+}
+
+}  // namespace
+}  // namespace guidance
