@@ -73,10 +73,10 @@ struct Range {
   bool Contains(double v) const {
     return (lo_open ? v > lo : v >= lo) && (hi_open ? v < hi : v <= hi);
   }
-  std::string Describe() const {
-    if (std::isinf(hi)) return std::string("must be ") + (lo_open ? "> " : ">= ") + Num(lo);
-    if (std::isinf(lo)) return std::string("must be ") + (hi_open ? "< " : "<= ") + Num(hi);
-    return std::string("must be in ") + (lo_open ? "(" : "[") + Num(lo) + ", " + Num(hi) + (hi_open ? ")" : "]");
+  // Names the bound that v violates: "must be > 0", "must be <= 100".
+  std::string Violation(double v) const {
+    if (!(lo_open ? v > lo : v >= lo)) return std::string("must be ") + (lo_open ? "> " : ">= ") + Num(lo);
+    return std::string("must be ") + (hi_open ? "< " : "<= ") + Num(hi);
   }
 };
 Range Closed(double lo, double hi) { return {lo, hi, false, false}; }
@@ -99,7 +99,7 @@ double GetNumber(const json& v, const std::string& path) {
 }
 double GetNumber(const json& v, const std::string& path, const Range& r) {
   const double d = GetNumber(v, path);
-  if (!r.Contains(d)) Fail(path, r.Describe());
+  if (!r.Contains(d)) Fail(path, r.Violation(d));
   return d;
 }
 long long GetInteger(const json& v, const std::string& path, long long lo, long long hi) {
@@ -468,7 +468,8 @@ std::string PrimitiveName(const std::string& prefix, double length, double later
   return n;
 }
 
-double RoundTo(double v, double quantum) { return std::round(v / quantum) * quantum; }
+// Rounds to 1e-9 so that 0.05 + 25 * 0.01 is the same double as the text "0.3".
+double RoundNano(double v) { return std::round(v * 1e9) / 1e9; }
 
 // Appends the primitives of one rule group (seed 001 section 4: step-length intervals discretised
 // by Delta l), with the cost k = k0 l / l_n + w_len (l - l_n)^2 / l_n^2 + w_lat |lateral| + w_turn |turn|.
@@ -495,7 +496,7 @@ void ExpandRule(const json& j, const std::string& path, const guidance::RobotMod
     if (count > static_cast<double>(kMaxPrimitives))
       Fail(g.Path("step"), "gives more than " + std::to_string(kMaxPrimitives) + " primitives");
     const auto n = static_cast<std::size_t>(std::floor((b - a) / step + 1e-9));
-    for (std::size_t k = 0; k <= n; ++k) ls.push_back(RoundTo(a + static_cast<double>(k) * step, 1e-9));
+    for (std::size_t k = 0; k <= n; ++k) ls.push_back(RoundNano(a + static_cast<double>(k) * step));
   }
   const auto list = [&](std::string_view key, const Range& range) {
     std::vector<double> v;
