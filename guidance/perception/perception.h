@@ -88,3 +88,14 @@ Observation Perceive(const Frame& frame, const RobotModel& robot, const Percepti
 void DrawDebug(cv::Mat& bgr, const Observation& obs, const cv::Mat& gray = cv::Mat());
 
 }  // namespace guidance::perception
+
+namespace guidance {
+// The guidance cycle's names for the top-level perception API.
+using perception::DrawDebug;
+using perception::Observation;
+using perception::ObservationFlags;
+using perception::Perceive;
+using perception::PerceptionOptions;
+using perception::StageTiming;
+using perception::StereoUse;
+}  // namespace guidance

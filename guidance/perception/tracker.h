@@ -65,3 +65,9 @@ class Tracker {
 };
 
 }  // namespace guidance::perception
+
+namespace guidance {
+using perception::Tracker;
+using perception::TrackerOptions;
+using perception::TrackUpdate;
+}  // namespace guidance
