@@ -44,7 +44,7 @@ function polygon(p) {
 // One obstacle of the map or of the truth.
 export function obstacle(o, fromTruth = false) {
   const size = o.size && typeof o.size === 'object' ? o.size : o;
-  const unc = o.uncertainty && typeof o.uncertainty === 'object' ? o.uncertainty : o;
+  const unc = o.uncertainty && typeof o.uncertainty === 'object' ? o.uncertainty : {};
   const p = pose2(o);
   let cls = o.class ?? o.cls;
   const kind = o.kind ?? null;
@@ -87,14 +87,17 @@ function foot(f) {
 
 function robot(r) {
   if (!r || typeof r !== 'object') return null;
-  const stanceObj = r.stance && typeof r.stance === 'object' ? r.stance : (r.stance_pose ?? r);
+  // guidanced sends stance: "left"|"right", stance_foot: {x, y, z, yaw_deg}, swing_foot: {...}.
+  const stanceObj = r.stance_foot && typeof r.stance_foot === 'object' ? r.stance_foot
+    : (r.stance && typeof r.stance === 'object' ? r.stance : (r.stance_pose ?? r));
   const st = pose2(stanceObj);
   const stanceZ = num(r.stance_z ?? stanceObj.z ?? (stanceObj.pose && stanceObj.pose.z));
-  const stanceFoot = typeof r.stance === 'string' ? r.stance : (stanceObj.foot ?? r.stance_foot ?? 'left');
+  const stanceFoot = typeof r.stance === 'string' ? r.stance : (stanceObj.foot ?? 'left');
   let swing = null;
-  if (r.swing && typeof r.swing === 'object') {
-    const s = point3(r.swing.position ?? r.swing);
-    swing = { x: s.x, y: s.y, z: s.z, yaw: angle(r.swing, 'yaw', st.yaw) };
+  const sw = r.swing_foot ?? r.swing;
+  if (sw && typeof sw === 'object') {
+    const s = point3(sw.position ?? sw);
+    swing = { x: s.x, y: s.y, z: s.z, yaw: angle(sw, 'yaw', st.yaw) };
   }
   if (swing && typeof r.swing_yaw_deg === 'number') swing.yaw = r.swing_yaw_deg * DEG;
   const head = r.head && typeof r.head === 'object' ? r.head : r;
@@ -181,7 +184,7 @@ export function normaliseHello(h) {
   if (!Number.isFinite(fy)) fy = fx;
   const r = h.robot && typeof h.robot === 'object' ? h.robot : { model: h.robot };
   const footSize = r.foot && typeof r.foot === 'object' ? r.foot : {};
-  const area = h.area && typeof h.area === 'object' ? h.area : null;
+  const area = Array.isArray(h.area) ? { polygon: h.area } : (h.area && typeof h.area === 'object' ? h.area : null);
   return {
     version: h.version ?? '',
     scenario: typeof h.scenario === 'object' && h.scenario ? (h.scenario.name ?? '') : (h.scenario ?? ''),

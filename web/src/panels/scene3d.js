@@ -118,6 +118,23 @@ function numberTexture(n) {
   return t;
 }
 
+// Multisampling costs a software rasteriser (SwiftShader, llvmpipe) most of its frame rate: use it
+// on real GPUs only. ?antialias=0|1 overrides.
+function wantAntialias() {
+  const q = new URLSearchParams(window.location.search).get('antialias');
+  if (q === '0' || q === '1') return q === '1';
+  try {
+    const probe = document.createElement('canvas').getContext('webgl2') || document.createElement('canvas').getContext('webgl');
+    if (!probe) return false;
+    const ext = probe.getExtension('WEBGL_debug_renderer_info');
+    const name = ext ? String(probe.getParameter(ext.UNMASKED_RENDERER_WEBGL)) : '';
+    probe.getExtension('WEBGL_lose_context')?.loseContext();
+    return !/swiftshader|llvmpipe|software/i.test(name);
+  } catch {
+    return false;
+  }
+}
+
 export class Scene3D {
   constructor() {
     this.pools = { map: [], truth: [], footholds: [] };
@@ -137,7 +154,8 @@ export class Scene3D {
     canvas.className = 'scene3d-canvas';
     container.appendChild(canvas);
     this.canvas = canvas;
-    this.renderer = new THREE.WebGLRenderer({ canvas, antialias: true, powerPreference: 'high-performance' });
+    const antialias = wantAntialias();
+    this.renderer = new THREE.WebGLRenderer({ canvas, antialias, powerPreference: 'high-performance' });
     this.renderer.setPixelRatio(1);
     this.renderer.setClearColor(COLOURS.background, 1);
     this.scene = new THREE.Scene();
@@ -193,6 +211,7 @@ export class Scene3D {
     this.stance = new THREE.Mesh(this.geo.box, this.mat.stance);
     this.swing = new THREE.Mesh(this.geo.box, this.mat.swing);
     this.truthStance = new THREE.LineSegments(this.geo.edges, this.mat.truthFoot);
+    this.stance.visible = this.swing.visible = this.truthStance.visible = false;
     this.scene.add(this.stance, this.swing, this.truthStance);
 
     // Goal: a post with a ring of the tolerance radius.
