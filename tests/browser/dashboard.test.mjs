@@ -1,6 +1,7 @@
 // Browser tests of the dashboard against a real guidanced (default scenario) on a loopback port,
 // driven through Debian's Chromium: what an operator does and sees, asserted in numbers.
 import assert from 'node:assert/strict';
+import fs from 'node:fs';
 import path from 'node:path';
 import { after, before, test } from 'node:test';
 import {
@@ -145,8 +146,13 @@ test('dropping a box in front of the robot puts it into the sim at once and into
   // The map learns of it only through the camera: let the robot walk (or stand and look) a few steps.
   await page.click('button[data-tool="goal"]');
   await page.click('#btn-start');
-  await waitState((id) => window.__walkguide.state.map.obstacles.some((o) => o.sourceId === id), dropped.id, 60000);
-  const m = (await state()).map.obstacles.find((o) => o.sourceId === dropped.id);
+  // Matched by the sim id the map carries for evaluation, else by position.
+  const match = ({ id, x, y }) => window.__walkguide.state.map.obstacles.find((o) => o.sourceId === id || (!o.sourceId && Math.hypot(o.x - x, o.y - y) < 0.3));
+  await page.waitForFunction((d) => {
+    const m = window.__walkguide.state.map.obstacles.find((o) => o.sourceId === d.id || (!o.sourceId && Math.hypot(o.x - d.x, o.y - d.y) < 0.3));
+    return !!m;
+  }, { id: dropped.id, x: dropped.x, y: dropped.y }, { timeout: 60000, polling: 100 });
+  const m = await page.evaluate(match, { id: dropped.id, x: dropped.x, y: dropped.y });
   assert.ok(Math.hypot(m.x - dropped.x, m.y - dropped.y) < 0.25, `map box at (${m.x.toFixed(2)}, ${m.y.toFixed(2)}) near true (${dropped.x.toFixed(2)}, ${dropped.y.toFixed(2)})`);
   await page.keyboard.press('Space');
   await page.waitForFunction(() => document.querySelector('#mode').dataset.mode === 'stopped', null, { timeout: 15000 }).catch(() => {});
@@ -170,4 +176,29 @@ test('after the daemon restarts the page marks itself stale, then reconnects by 
   await page.waitForFunction((h) => window.__walkguide.stats.hellos > h && !window.__walkguide.stale(), hellos, { timeout: 15000 });
   console.log(`reconnected ${Date.now() - t0} ms after the daemon was back`);
   assert.equal(await page.evaluate(() => window.__walkguide.connection), 'live');
+});
+
+test('with a token configured the page asks for it, then goes live with it', async () => {
+  const tokenFile = path.join(cfg.artifacts, 'browser-test.token');
+  const token = `t-${process.pid}-${Date.now()}`;
+  fs.writeFileSync(tokenFile, `${token}\n`, { mode: 0o600 });
+  const guarded = await startDaemon(cfg, { speed: 2, extra: ['--token-file', tokenFile], log: 'guidanced-token.log' });
+  const context = await browser.newContext({ viewport: { width: 1600, height: 1000 } });
+  try {
+    const p = await context.newPage();
+    await p.goto(guarded.base, { waitUntil: 'load' });
+    await p.waitForSelector('.token-box:not(.hidden)', { timeout: 10000 });
+    assert.equal(await p.evaluate(() => window.__walkguide.stats.hellos), 0, 'no hello without the token');
+    await p.fill('#token', token);
+    await p.click('.token-box button');
+    await p.waitForFunction(() => window.__walkguide.stats.hellos > 0 && window.__walkguide.connection === 'live', null, { timeout: 15000 });
+    assert.ok(await p.isHidden('.token-box'), 'token field hidden once live');
+    const unauth = await api(guarded.base, 'POST', 'start');
+    assert.equal(unauth.status, 401, 'a mutation without the token is refused');
+    await p.click('#btn-start');
+    await p.waitForFunction(() => window.__walkguide.state.mode === 'walking', null, { timeout: 15000 });
+  } finally {
+    await context.close();
+    await guarded.stop();
+  }
 });

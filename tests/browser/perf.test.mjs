@@ -52,17 +52,19 @@ const pageState = () => page.evaluate(() => {
   return { step: w.state.step, mode: w.state.mode, map: w.state.map.obstacles.length, truth: w.state.truth ? w.state.truth.obstacles.length : 0, goal: w.state.goal };
 });
 
-test(`>= ${OPTIONS.minFps} fps with ${OPTIONS.obstacles} obstacles`, async () => {
-  // Two rows of small boxes along the sides of the walking path, in the cameras' view.
-  const added = [];
+// Two rows of small boxes along the sides of the walking path, in the cameras' view.
+async function addObstacles() {
   for (let i = 0; i < OPTIONS.obstacles; i += 1) {
     const side = i % 2 ? 1 : -1;
     const k = Math.floor(i / 2);
     const body = { id: `perf-${i}`, kind: 'box', x: 0.6 + 0.65 * k, y: side * (0.9 + 0.25 * (k % 3)), yaw_deg: 15 * k, length: 0.25, width: 0.25, height: 0.2, gray: 70 };
     const r = await api(daemon.base, 'POST', 'obstacles', body);
     assert.equal(r.status, 201, `POST obstacles ${body.id}: ${JSON.stringify(r.data)}`);
-    added.push(body.id);
   }
+}
+
+test(`>= ${OPTIONS.minFps} fps with ${OPTIONS.obstacles} obstacles`, async () => {
+  await addObstacles();
   await api(daemon.base, 'POST', 'goal', { x: GOALS[0][0], y: GOALS[0][1] });
   await api(daemon.base, 'POST', 'start');
   await page.waitForFunction((n) => window.__walkguide.state.truth.obstacles.length >= n, OPTIONS.obstacles, { timeout: 10000 });
@@ -96,6 +98,7 @@ test(`JS heap and WebGL object counts stay flat over ${OPTIONS.steps} steps`, as
   let lastMove = Date.now();
   let lastCommand = 0;
   let commands = 0;
+  let resets = 0;
   while (total < OPTIONS.warmupSteps + OPTIONS.steps) {
     assert.ok(Date.now() - t0 < OPTIONS.timeoutMs, `only ${total} steps in ${OPTIONS.timeoutMs / 1000} s`);
     await sleep(250);
@@ -105,6 +108,15 @@ test(`JS heap and WebGL object counts stay flat over ${OPTIONS.steps} steps`, as
     // At the goal (or blocked, or stuck): walk to the other one; give each command time to act.
     if ((s.mode !== 'walking' || Date.now() - lastMove > 8000) && Date.now() - lastCommand > 2000) {
       goal = 1 - goal;
+      if (Date.now() - lastMove > 8000) {
+        // No step for 8 s although commanded (e.g. the scenario's step limit ended the run): restart
+        // the world and put the obstacles back.
+        const r = await api(daemon.base, 'POST', 'reset');
+        assert.equal(r.status, 202, `reset: ${JSON.stringify(r.data)}`);
+        await sleep(500);
+        await addObstacles();
+        resets += 1;
+      }
       await api(daemon.base, 'POST', 'goal', { x: GOALS[goal][0], y: GOALS[goal][1] });
       await api(daemon.base, 'POST', 'start');
       lastCommand = lastMove = Date.now();
@@ -122,7 +134,7 @@ test(`JS heap and WebGL object counts stay flat over ${OPTIONS.steps} steps`, as
   }
   const end = { steps: total, heap: await heap(), gl: await page.evaluate(() => window.__walkguide.memory()) };
   const growth = end.heap - warm.heap;
-  report.memory = { warm, end, samples, heapGrowthBytes: growth, goalChanges: commands, wallSeconds: (Date.now() - t0) / 1000 };
+  report.memory = { warm, end, samples, heapGrowthBytes: growth, goalChanges: commands, resets, wallSeconds: (Date.now() - t0) / 1000 };
   console.log(`heap ${(warm.heap / 1048576).toFixed(2)} -> ${(end.heap / 1048576).toFixed(2)} MiB over ${end.steps - warm.steps} steps; GL ${JSON.stringify(warm.gl)} -> ${JSON.stringify(end.gl)}`);
   assert.ok(end.steps - warm.steps >= OPTIONS.steps, `measured over ${end.steps - warm.steps} steps`);
   assert.ok(growth < OPTIONS.maxHeapGrowthBytes, `heap grew ${(growth / 1048576).toFixed(2)} MiB`);

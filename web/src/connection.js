@@ -6,7 +6,8 @@ import { normaliseHello, normaliseState, parseImageFrame } from './protocol.js';
 export const BACKOFF = { firstMs: 500, maxMs: 5000, factor: 2 };
 
 export class Connection {
-  constructor({ token = () => '', images = 'left', onHello, onState, onImage, onStatus }) {
+  constructor({ token = () => '', images = 'left', onHello, onState, onImage, onStatus, onUnauthorized }) {
+    this.onUnauthorized = onUnauthorized;
     this.token = token;
     this.images = images;
     this.onHello = onHello;
@@ -49,6 +50,7 @@ export class Connection {
     ws.binaryType = 'arraybuffer';
     this.ws = ws;
     let gotHello = false;
+    let refused = false;
     ws.onopen = () => {
       this.subscribe(this.images);
     };
@@ -70,7 +72,11 @@ export class Connection {
           if (!gotHello && this.status !== 'live') this.setStatus('live');
           this.onState?.(normaliseState(msg), msg);
         } else if (msg.type === 'error') {
-          console.warn('ws: server error', msg.error ?? msg);
+          const code = msg.error && msg.error.code;
+          if (code === 'unauthorized') {
+            refused = true;
+            this.onUnauthorized?.();
+          } else console.warn(`ws: server error ${code}: ${msg.error && msg.error.message}`);
         }
       } else {
         try {
@@ -88,7 +94,8 @@ export class Connection {
         return;
       }
       // Closed before hello: the daemon is down, or it refused the upgrade (a missing or wrong token).
-      const detail = gotHello ? `connection lost (${ev.code})` : `refused or unreachable (${ev.code})`;
+      if (!gotHello && ev.code === 1008) refused = true;
+      const detail = refused ? 'refused: the server wants a token' : (gotHello ? `connection lost (${ev.code})` : `refused or unreachable (${ev.code})`);
       this.scheduleReconnect(detail);
     };
     ws.onerror = () => {

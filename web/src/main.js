@@ -106,9 +106,10 @@ const conn = new Connection({
     stats.images += 1;
     camera.onImage(frame);
   },
+  onUnauthorized: () => controls.showToken(true),
   onStatus: (s, detail) => {
-    if (s === 'reconnecting' && detail.startsWith('refused')) {
-      // The server is up (health answers) but refuses the socket: most likely it wants a token.
+    if (s === 'reconnecting' && detail.startsWith('refused or unreachable')) {
+      // The server is up (health answers) but refused the upgrade (401 with a wrong ?token=).
       api.health().then(() => controls.showToken(true)).catch(() => {});
     }
     refreshStale();
