@@ -479,7 +479,9 @@ void ExpandRule(const json& j, const std::string& path, const guidance::RobotMod
                 std::vector<std::pair<guidance::Primitive, std::string>>& out) {
   const Obj g(j, path, {"prefix", "lengths", "step", "lateral", "turns_deg", "clearance", "cost"});
   const std::string prefix = g.String("prefix", "fwd");
-  if (!IsIdentifier(prefix, "")) Fail(g.Path("prefix"), "must be 1 to 64 characters of A-Z a-z 0-9 _ -");
+  // Short enough that every generated name stays within the 64 characters of a primitive name.
+  if (!IsIdentifier(prefix, "") || prefix.size() > 16)
+    Fail(g.Path("prefix"), "must be 1 to 16 characters of A-Z a-z 0-9 _ -");
   const double step = g.Number("step", 0.01, Positive(1.0));
   const double clearance = g.Number("clearance", Closed(0.0, 1.0));
   const json& lengths = GetArray(g.At("lengths"), g.Path("lengths"), 100);
@@ -628,7 +630,7 @@ guidance::RobotModel RobotFrom(const json& j) {
       q.lateral = o.Number("lateral", 0.0, Closed(-1.0, 1.0));
       q.turn = o.Angle("turn_deg", 0.0, Closed(-90.0, 90.0));
       q.clearance = o.Number("clearance", Closed(0.0, 1.0));
-      q.cost = o.Number("cost", 1.0, Positive(1e6));
+      q.cost = o.Number("cost", 1.0, Closed(0.0, 1e6));
       if (r.straight_only && (q.lateral != 0.0 || q.turn != 0.0))
         Fail(p, "a straight_only robot has no lateral or turning primitives");
       prims.emplace_back(std::move(q), p);

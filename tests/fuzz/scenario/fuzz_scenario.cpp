@@ -28,6 +28,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (r.value->primitives.empty() || !sim::ParseRobot(sim::RobotToJson(*r.value), "fuzz.json")) std::abort();
   }
   check(sim::ParseCamera(*j.value, "fuzz.json"));
-  if (j.value->is_object()) check(sim::ParseObstacle(*j.value, "obstacle"));
+  // An obstacle alone (REST body) carries only its path prefix.
+  if (const auto o = sim::ParseObstacle(*j.value, "obstacle"); !o && o.error.rfind("obstacle", 0) != 0) std::abort();
   return 0;
 }

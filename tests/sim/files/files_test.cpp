@@ -522,6 +522,8 @@ TEST(Files, BadRobots) {
        "robot.json: primitives[0].clearance: required key is missing"},
       {"rule group with unknown key", [](json& j) { j["primitive_rule"] = {j["primitive_rule"], {{"lenghts", 1}}}; },
        "robot.json: primitive_rule[1].lenghts: unknown key"},
+      {"prefix too long", [](json& j) { j["primitive_rule"]["prefix"] = std::string(17, 'p'); },
+       "robot.json: primitive_rule.prefix: must be 1 to 16 characters of A-Z a-z 0-9 _ -"},
       {"straight_only not a bool", [](json& j) { j["straight_only"] = 1; },
        "robot.json: straight_only: expected true or false, got a number"},
   };
@@ -534,6 +536,29 @@ TEST(Files, BadRobots) {
     EXPECT_FALSE(r) << c.what;
     EXPECT_EQ(r.error, c.message) << c.what;
   }
+}
+
+TEST(Files, GeneratedPrimitivesAndCostsRoundTrip) {
+  // Found by the libFuzzer target: a free rule group (k0 = 0) gives a zero-cost primitive, which the
+  // explicit list written by RobotToJson must accept too; the longest names must fit in 64 characters.
+  json j = BaseRobot();
+  j["primitive_rule"] = {{"prefix", std::string(16, 'p')}, {"lengths", {{0.0, 0.3}}}, {"step", 0.15},
+                         {"lateral", {-0.123456789, 0.0}}, {"turns_deg", {-12.3456789, 0.0}}, {"clearance", 0.0},
+                         {"cost", {{"k0", 0.0}, {"w_len", 1.0}}}};
+  const auto r = ParseRobot(j, "robot.json");
+  ASSERT_TRUE(r) << r.error;
+  ASSERT_EQ(r.value->primitives.size(), 3u * 2u * 2u);
+  // k = k0 l / l_n + w_len (l - l_n)^2 / l_n^2 with l_n = 0.30 (the default): 0 at l = l_n, 1 at l = 0.
+  const auto& prims = r.value->primitives;
+  const auto at = [&](const std::string& name) {
+    return *std::find_if(prims.begin(), prims.end(), [&](const auto& p) { return p.name == name; });
+  };
+  EXPECT_NEAR(at(std::string(16, 'p') + "_0.30").cost, 0.0, 1e-15);
+  EXPECT_NEAR(at(std::string(16, 'p') + "_0.00").cost, 1.0, 1e-12);
+  EXPECT_NEAR(at(std::string(16, 'p') + "_0.15").cost, 0.25, 1e-12);
+  const auto back = ParseRobot(RobotToJson(*r.value), "robot.json");
+  ASSERT_TRUE(back) << back.error;
+  EXPECT_EQ(RobotToJson(*back.value), RobotToJson(*r.value));
 }
 
 json BaseCamera() {
