@@ -64,7 +64,8 @@ struct Runner::Impl {
     const guidance::Pose2 start{sc->start_x, sc->start_y, sc->start_yaw};
     source = factory ? factory(*sc, *rb) : std::make_unique<NominalWalker>(*rb, start);
     source->SetGoal({sc->goal_x, sc->goal_y, sc->goal_tolerance});
-    t = 0.0, step = 0, standing = true, boundary_t = 0.0, ended = false;
+    // The robot stands through one step period first: the guidance sees the scene before it walks.
+    t = 0.0, step = 0, standing = true, boundary_t = rb->cycle.duration_s, step_start_t = 0.0, ended = false;
     mode = options.autostart ? Mode::kWalking : Mode::kIdle;
     event_done.assign(sc->events.size(), false);
     result = RunResult{};
@@ -188,6 +189,7 @@ struct Runner::Impl {
     DrainCommands();
     if (ended) return;
     ApplyEvents(true);
+    step_start_t = t;  // a stand lasts one step period too, with its own steady phase
     if (mode != Mode::kWalking && mode != Mode::kBlocked) {
       standing = true;
       boundary_t = t + StepDuration();
@@ -211,7 +213,6 @@ struct Runner::Impl {
       }
       world->BeginStep(command);
       standing = false;
-      step_start_t = t;
       boundary_t = t + StepDuration();
     } else {
       standing = true;
@@ -268,7 +269,7 @@ struct Runner::Impl {
   }
 
   void Frame(double phase) {
-    const bool steady = standing || world->Steady(phase);
+    const bool steady = world->Steady(phase);
     const bool for_guidance = (mode == Mode::kWalking || mode == Mode::kBlocked) && source->WantsFrame(steady);
     const bool for_display = options.images_in_snapshot;
     if (!options.render_images || !(for_guidance || for_display)) return;
@@ -302,8 +303,8 @@ struct Runner::Impl {
     s->t = t;
     s->step = step;
     s->mode = mode;
-    s->phase = standing ? 0.0 : std::clamp((t - step_start_t) / StepDuration(), 0.0, 1.0);
-    s->steady = standing || world->Steady(s->phase);
+    s->phase = std::clamp((t - step_start_t) / StepDuration(), 0.0, 1.0);
+    s->steady = world->Steady(s->phase);
     s->scenario = scenario->name;
     s->outcome = result.outcome;
     if (source) source->FillSnapshot(*s);
@@ -362,8 +363,7 @@ struct Runner::Impl {
     if (!ended) {
       t += 1.0 / scenario->camera.fps;
       ApplyEvents(false);
-      const double phase = standing ? 0.5 : std::clamp((t - step_start_t) / StepDuration(), 0.0, 1.0);
-      Frame(phase);
+      Frame(std::clamp((t - step_start_t) / StepDuration(), 0.0, 1.0));
       CheckLimits();
     }
     Publish();

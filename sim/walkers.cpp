@@ -1,12 +1,24 @@
-#include "sim/tool/walkers.h"
+#include "sim/walkers.h"
 
-namespace sim::tool {
+#include "guidance/cycle/guidance.h"
+
+namespace sim {
 
 SourceFactory MakeSourceFactory(const std::string& walker, std::string* error) {
-  if (walker == "nominal") return {};  // the runner's default: the blind nominal walker
-  if (walker == "guidance") return {};  // TODO(integration): the guidance cycle
+  if (walker == "nominal") return {};
+  if (walker == "guidance") {
+    return [](const Scenario& s, const guidance::RobotModel& robot) -> std::unique_ptr<guidance::StepSource> {
+      guidance::Mission m;
+      m.start = {s.start_x, s.start_y, s.start_yaw};
+      m.first_stance = guidance::Foot::kRight;  // as sim::World starts
+      m.area = s.area;
+      m.waypoints = s.waypoints;
+      m.goal = {s.goal_x, s.goal_y, s.goal_tolerance};
+      return std::make_unique<guidance::Guidance>(robot, m);
+    };
+  }
   *error = "--walker: expected guidance or nominal, got '" + walker + "'";
   return {};
 }
 
-}  // namespace sim::tool
+}  // namespace sim

@@ -1,1 +1,5 @@
-# (filled in by its component)
+add_library(guidance_gaze gaze.cpp)
+add_library(guidance::gaze ALIAS guidance_gaze)
+target_include_directories(guidance_gaze PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(guidance_gaze PUBLIC guidance::core)
+walkguide_warnings(guidance_gaze)

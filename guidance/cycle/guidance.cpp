@@ -1,0 +1,272 @@
+#include "guidance/cycle/guidance.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+
+namespace guidance {
+
+std::string GuidanceOptions::Validate() const {
+  for (const std::string& e : {perception.Validate(), map.Validate(), planner.Validate(), gaze.Validate()})
+    if (!e.empty()) return e;
+  if (!(deadline_ms > 0)) return "deadline_ms: must be > 0";
+  if (!(max_deadline_ms >= deadline_ms)) return "max_deadline_ms: must be >= deadline_ms";
+  if (max_untrusted_steps < 1) return "max_untrusted_steps: must be >= 1";
+  if (!(boundary_gain >= 0 && boundary_gain <= 1)) return "boundary_gain: must be in [0, 1]";
+  if (!(boundary_max_offset >= 0 && boundary_max_yaw >= 0)) return "boundary_max_*: must be >= 0";
+  if (!(max_view_range > 0)) return "max_view_range: must be > 0";
+  return {};
+}
+
+namespace {
+
+double Side(Foot swing) { return swing == Foot::kLeft ? 1.0 : -1.0; }
+
+Polygon2 Transform(const Polygon2& poly, const Pose2& X) {
+  Polygon2 out;
+  out.reserve(poly.size());
+  for (const auto& p : poly) out.push_back(X.Apply(p));
+  return out;
+}
+
+}  // namespace
+
+Guidance::Guidance(RobotModel robot, Mission mission, GuidanceOptions options)
+    : robot_(std::move(robot)), mission_(std::move(mission)), options_(std::move(options)), map_(options_.map) {
+  const double h = 0.5 * robot_.stance_width;
+  stance_ = mission_.first_stance;
+  X_WF_ = mission_.start.Compose({0, stance_ == Foot::kRight ? -h : h, 0});
+  swing_F_ = {0, Side(Other(stance_)) * robot_.stance_width, 0};
+  deadline_ms_ = options_.deadline_ms;
+}
+
+void Guidance::SetGoal(const Goal& goal) {
+  const bool same = goal.x == mission_.goal.x && goal.y == mission_.goal.y;
+  mission_.goal = goal;
+  if (!same) next_waypoint_ = mission_.waypoints.size();  // an operator's goal: go there directly
+}
+
+Polygon2 Guidance::ToFoot(const Polygon2& poly_W) const { return Transform(poly_W, X_WF_.Inverse()); }
+
+Polygon2 Guidance::VisibleFloor(const Frame& f) const {
+  // The floor inside the view frustum, cut at max_view_range: convex, so the hull of the image
+  // border's floor points (and of range-limited points along rays that miss) is the region.
+  const auto& K = f.camera.intrinsics;
+  const Eigen::Vector3d o = f.X_FC.translation();
+  Polygon2 pts;
+  const int n = 12;
+  for (int i = 0; i <= n; ++i) {
+    const double s = static_cast<double>(i) / n;
+    for (const Eigen::Vector2d& uv : {Eigen::Vector2d(s * (K.width - 1), 0), Eigen::Vector2d(s * (K.width - 1), K.height - 1),
+                                     Eigen::Vector2d(0, s * (K.height - 1)), Eigen::Vector2d(K.width - 1, s * (K.height - 1))}) {
+      const auto hit = BackProjectToPlane(K, f.X_FC, uv, 0.0);
+      const Eigen::Vector3d d = f.X_FC.linear() * PixelRay(K, uv);
+      Eigen::Vector2d flat = d.head<2>();
+      if (flat.norm() < 1e-9) continue;
+      flat.normalize();
+      if (hit && (hit->head<2>() - o.head<2>()).norm() <= options_.max_view_range) pts.push_back(hit->head<2>());
+      else if (d.z() < 0 || hit) pts.push_back(o.head<2>() + options_.max_view_range * flat);
+    }
+  }
+  return pts.size() >= 3 ? ConvexHull(pts) : Polygon2{};
+}
+
+CycleTiming Guidance::OnFrame(const Frame& frame) {
+  CycleTiming timing;
+  if (!frame.steady) return timing;
+  const Observation obs = Perceive(frame, robot_, options_.perception);
+  timing.perception_ms = obs.timing.total_ms;
+  lines_ = obs.segments;
+  last_X_FC_ = frame.X_FC;
+  last_fy_ = frame.camera.intrinsics.fy;
+  last_height_ = frame.camera.intrinsics.height;
+  if (!obs.flags.Trusted()) return timing;  // nothing from an untrusted frame enters the map
+  free_region_F_ = obs.free_region;
+  MapObservation m;
+  m.obstacles = obs.obstacles;
+  m.visible_F = VisibleFloor(frame);
+  m.free_region_F = obs.free_region;
+  for (const auto& e : obs.boundary_F) m.boundary_F.insert(m.boundary_F.end(), {e[0], e[1]});
+  map_.Update(m);
+  if (!trusted_this_step_) CorrectFromBoundary(obs);
+  trusted_this_step_ = true;
+  return timing;
+}
+
+void Guidance::CorrectFromBoundary(const Observation& obs) {
+  // Seed 000 section 2: the walking direction is corrected from the seen boundary of the walking
+  // area. Each seen edge is matched to the known edge it most likely is; the mean yaw and offset
+  // disagreement, when small, corrects the believed pose.
+  if (mission_.area.size() < 3 || options_.boundary_gain <= 0) return;
+  double sum_yaw = 0, n_yaw = 0;
+  Eigen::Vector2d sum_off = Eigen::Vector2d::Zero();
+  double n_off = 0;
+  for (const auto& e : obs.boundary_F) {
+    const Eigen::Vector2d a = X_WF_.Apply(e[0]), b = X_WF_.Apply(e[1]);
+    if ((b - a).norm() < 0.3) continue;  // short pieces say little about direction
+    const Eigen::Vector2d mid = 0.5 * (a + b);
+    const double seen_dir = std::atan2(b.y() - a.y(), b.x() - a.x());
+    int best = -1;
+    double best_d = options_.boundary_max_offset;
+    double best_dyaw = 0;
+    for (size_t i = 0; i < mission_.area.size(); ++i) {
+      const Eigen::Vector2d p = mission_.area[i], q = mission_.area[(i + 1) % mission_.area.size()];
+      double dyaw = WrapAngle(std::atan2(q.y() - p.y(), q.x() - p.x()) - seen_dir);
+      if (std::abs(dyaw) > kPi / 2) dyaw = WrapAngle(dyaw + kPi);  // edges have no direction
+      if (std::abs(dyaw) > options_.boundary_max_yaw) continue;
+      const double d = DistancePointSegment(mid, p, q);
+      if (d < best_d) best = static_cast<int>(i), best_d = d, best_dyaw = dyaw;
+    }
+    if (best < 0) continue;
+    const Eigen::Vector2d p = mission_.area[best], q = mission_.area[(best + 1) % mission_.area.size()];
+    const Eigen::Vector2d t = (q - p).normalized();
+    const Eigen::Vector2d nrm(-t.y(), t.x());
+    const double off = (p - mid).dot(nrm);  // move the seen edge onto the known one along its normal
+    sum_yaw += best_dyaw, n_yaw += 1;
+    sum_off += off * nrm, n_off += 1;
+  }
+  if (n_yaw == 0) return;
+  const double dyaw = options_.boundary_gain * sum_yaw / n_yaw;
+  const Eigen::Vector2d doff = options_.boundary_gain * sum_off / n_off;
+  // Rotate about the camera's floor point (what was seen), then shift.
+  const Eigen::Vector2d pivot = X_WF_.Apply(last_X_FC_.translation().head<2>());
+  const Pose2 R{0, 0, dyaw};
+  const Eigen::Vector2d p = pivot + R.Apply(X_WF_.p() - pivot) + doff;
+  X_WF_ = {p.x(), p.y(), WrapAngle(X_WF_.yaw + dyaw)};
+}
+
+StepCommand Guidance::NextStep(Foot stance, CycleTiming* timing) {
+  stance_ = stance;
+  StepCommand c;
+  c.kind = StepCommand::Kind::kStand;
+  c.pan = gaze_.pan, c.tilt = gaze_.tilt;
+
+  // Targets in S_F; a waypoint counts as visited once the robot's centre is near it.
+  const Eigen::Vector2d centre_F = 0.5 * swing_F_.p();
+  const Pose2 X_FW = X_WF_.Inverse();
+  while (next_waypoint_ < mission_.waypoints.size() &&
+         (X_FW.Apply(mission_.waypoints[next_waypoint_]) - centre_F).norm() < 2 * mission_.goal.tolerance)
+    ++next_waypoint_;
+  const Eigen::Vector2d goal_F = X_FW.Apply({mission_.goal.x, mission_.goal.y});
+  std::vector<Eigen::Vector2d> waypoints_F;
+  for (size_t i = next_waypoint_; i < mission_.waypoints.size(); ++i) waypoints_F.push_back(X_FW.Apply(mission_.waypoints[i]));
+  const Eigen::Vector2d target_F = waypoints_F.empty() ? goal_F : waypoints_F.front();
+
+  // Head: look where the next step's information comes from (held during the coming step).
+  const Eigen::Vector3d camera_F(0.5 * swing_F_.x + robot_.head.forward, 0.5 * swing_F_.y, robot_.head.height);
+  const double vfov = last_fy_ > 0 ? 2.0 * std::atan(0.5 * last_height_ / last_fy_) : DegToRad(42.0);
+  gaze_ = ChooseGaze(map_.obstacles(), target_F, camera_F, vfov, robot_.head, options_.gaze);
+  c.pan = gaze_.pan, c.tilt = gaze_.tilt;
+
+  untrusted_steps_ = trusted_this_step_ ? 0 : untrusted_steps_ + 1;
+  trusted_this_step_ = false;
+  if ((goal_F - centre_F).norm() <= mission_.goal.tolerance && waypoints_F.empty()) {
+    c.reason = "reached_goal";
+    plan_ = {};
+    plan_.status = PlanResult::Status::kFound;
+    return last_command_ = c;
+  }
+  if (untrusted_steps_ >= options_.max_untrusted_steps) {
+    c.reason = "perception_failure";
+    return last_command_ = c;
+  }
+
+  PlanRequest req;
+  req.stance = stance;
+  req.previous_step_length = previous_length_;
+  req.swing_pose = swing_F_;
+  req.swing_z = swing_z_F_;
+  req.goal = goal_F;
+  req.goal_tolerance = mission_.goal.tolerance;
+  req.waypoints = waypoints_F;
+  req.obstacles = map_.obstacles();
+  if (mission_.area.size() >= 3) req.area_F = ToFoot(mission_.area);
+  req.deadline_ms = deadline_ms_;
+  plan_ = PlanSteps(req, robot_, options_.planner);
+  if (timing) timing->planning_ms = plan_.planning_ms;
+
+  using S = PlanResult::Status;
+  if (plan_.steps.empty()) {
+    if (plan_.status == S::kDeadline) {
+      deadline_ms_ = std::min(options_.max_deadline_ms, 2 * deadline_ms_);  // stand, search longer next time
+      c.reason = "planning_deadline";
+    } else if (plan_.status == S::kInvalidInput) {
+      c.reason = "invalid_input";
+    } else {
+      c.reason = "no_feasible_sequence";
+    }
+    return last_command_ = c;
+  }
+  deadline_ms_ = options_.deadline_ms;
+  const PlannedStep& s = plan_.steps.front();
+  c.kind = StepCommand::Kind::kStep;
+  c.swing = s.foot;
+  c.target = s.pose;
+  c.target_z = s.z;
+  c.clearance = s.clearance;
+  c.swing_height = s.apex_z;
+  c.primitive = s.primitive;
+  // The executed swing is the planner's profile: Delta_b and Delta_a scaled down together on short steps.
+  const double length = (s.pose.p() - swing_F_.p()).norm();
+  const double db = robot_.margins.delta_b, da = robot_.margins.delta_a;
+  const double scale = db + da > length ? length / (db + da) : 1.0;
+  c.lift_run = db * scale, c.lower_run = da * scale;
+  planned_length_ = s.primitive_index >= 0 && s.primitive_index < static_cast<int>(robot_.primitives.size())
+                        ? robot_.primitives[s.primitive_index].length
+                        : s.pose.x;
+
+  // The last foot before an obstacle to stride over or climb: its planned gap to the near edge.
+  if (plan_.steps.size() >= 2) {
+    const PlannedStep& next = plan_.steps[1];
+    const Eigen::Vector2d d(std::cos(s.pose.yaw), std::sin(s.pose.yaw));
+    const double toe = s.pose.p().dot(d) + 0.5 * robot_.foot.length;
+    const double heel_next = next.pose.p().dot(d) - 0.5 * robot_.foot.length;
+    for (const auto& o : map_.obstacles()) {
+      if (o.cls == ObstacleClass::kGoAround) continue;
+      double edge = 1e300;
+      for (const auto& v : RectangleCorners(o.pose.p(), o.pose.yaw, o.length, o.width)) edge = std::min(edge, v.dot(d));
+      const double across = std::abs((o.pose.p() - s.pose.p()).dot(Eigen::Vector2d(-d.y(), d.x())));
+      if (toe <= edge && heel_next > edge && across < 0.5 * std::max(o.width, o.length) + 0.3) {
+        c.approach_obstacle = o.id;
+        c.approach_gap = edge - toe;
+      }
+    }
+  }
+  return last_command_ = c;
+}
+
+void Guidance::OnStepDone(const Odometry& odometry) {
+  map_.MoveToNextFoot(odometry);
+  X_WF_ = X_WF_.Compose(odometry.X_F0F1);
+  stance_z_W_ += odometry.dz;
+  swing_F_ = odometry.X_F0F1.Inverse();  // the old stance foot, seen from the new one
+  swing_z_F_ = -odometry.dz;
+  previous_length_ = planned_length_;
+  stance_ = Other(stance_);
+}
+
+void Guidance::FillSnapshot(Snapshot& s) const {
+  s.robot.stance = stance_;
+  s.robot.stance_pose = X_WF_;
+  s.robot.stance_z = stance_z_W_;
+  s.robot.gaze_reason = gaze_.reason;
+  s.robot.camera = X_WF_.To3d(stance_z_W_) * last_X_FC_.translation();
+  s.map.clear();
+  for (const auto& o : map_.obstacles()) s.map.push_back(TransformObstacle(o, X_WF_, stance_z_W_));
+  s.boundary_seen = Transform(map_.boundary(), X_WF_);
+  s.free_region = Transform(free_region_F_, X_WF_);
+  s.lines = lines_;
+  auto& p = s.plan;
+  p.status = Name(plan_.status);
+  if (last_command_.kind == StepCommand::Kind::kStand) p.status = last_command_.reason;
+  p.footholds.clear();
+  for (const auto& st : plan_.steps) p.footholds.push_back({st.foot, X_WF_.Compose(st.pose), st.z + stance_z_W_, st.primitive});
+  p.cost = plan_.cost;
+  p.nodes_expanded = plan_.nodes_expanded;
+  p.planning_ms = plan_.planning_ms;
+  p.within_deadline = plan_.status != PlanResult::Status::kDeadline;
+  p.refusal = plan_.refusal.detail;
+}
+
+}  // namespace guidance

@@ -1,0 +1,88 @@
+#pragma once
+// The guidance cycle of seed 000 Fig. 1 (and seed 001 Fig. 1): scene analysis on steady-phase images,
+// local map update, view direction control, step-sequence planning, the next step's command.
+// It knows the robot model, the walking area's layout and the targets, never the obstacles.
+#include "guidance/core/robot.h"
+#include "guidance/core/step_source.h"
+#include "guidance/gaze/gaze.h"
+#include "guidance/map/local_map.h"
+#include "guidance/perception/perception.h"
+#include "guidance/planning/planner.h"
+
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace guidance {
+
+struct GuidanceOptions {
+  PerceptionOptions perception;
+  MapOptions map;
+  PlannerOptions planner;
+  GazeOptions gaze;
+  double deadline_ms = 50.0;        // planning time per step before the robot must be told (seed 001 section 4)
+  double max_deadline_ms = 800.0;   // after a missed deadline the robot stands and searches again, doubling up to this
+  int max_untrusted_steps = 3;      // steps in a row without a trusted frame before it stops (perception_failure)
+  double boundary_gain = 0.5;       // share of the seen-boundary pose correction applied per step (0: odometry only)
+  double boundary_max_offset = 0.15;  // m, larger disagreements with the known area are not corrections
+  double boundary_max_yaw = 0.08;     // rad
+  double max_view_range = 5.0;      // m, the floor seen beyond this is not "seen empty" (map removal)
+  std::string Validate() const;
+};
+
+// What the guidance starts from: its pose, the area's layout, the targets (all in S_0).
+struct Mission {
+  Pose2 start;                            // the robot's centre between the feet, heading
+  Foot first_stance = Foot::kRight;       // the foot that stands during the first step
+  Polygon2 area;                          // the walking area; empty: unknown
+  std::vector<Eigen::Vector2d> waypoints;
+  Goal goal;
+};
+
+class Guidance final : public StepSource {
+ public:
+  Guidance(RobotModel robot, Mission mission, GuidanceOptions options = {});
+
+  bool WantsFrame(bool steady) const override { return steady; }
+  CycleTiming OnFrame(const Frame& frame) override;
+  StepCommand NextStep(Foot stance, CycleTiming* timing) override;
+  void OnStepDone(const Odometry& odometry) override;
+  void SetGoal(const Goal& goal) override;
+  std::vector<Obstacle> MapInFoot() const override { return map_.obstacles(); }
+  void FillSnapshot(Snapshot& snapshot) const override;
+
+  const Pose2& X_WF() const { return X_WF_; }
+  const PlanResult& last_plan() const { return plan_; }
+
+ private:
+  void CorrectFromBoundary(const Observation& obs);
+  Polygon2 ToFoot(const Polygon2& poly_W) const;
+  Polygon2 VisibleFloor(const Frame& frame) const;
+
+  RobotModel robot_;
+  Mission mission_;
+  GuidanceOptions options_;
+  LocalMap map_;
+  Pose2 X_WF_;                  // believed stance foot pose in S_0 (odometry, corrected by the boundary)
+  double stance_z_W_ = 0.0;     // believed height of the stance sole
+  Foot stance_ = Foot::kRight;
+  Pose2 swing_F_;               // where the swing foot stands, in S_F
+  double swing_z_F_ = 0.0;
+  double previous_length_ = 0.0;  // l_0 of the primitive that put the stance foot down
+  double planned_length_ = 0.0;
+  double last_fy_ = 0.0;
+  int last_height_ = 0;            // focal length of the latest frame (px), for the gaze's field of view
+  size_t next_waypoint_ = 0;
+  PlanResult plan_;
+  StepCommand last_command_;
+  Gaze gaze_;
+  double deadline_ms_;
+  int untrusted_steps_ = 0;
+  bool trusted_this_step_ = false;
+  // Latest analysed frame, for the snapshot.
+  std::vector<LabelledSegment> lines_;
+  Polygon2 free_region_F_;
+  Eigen::Isometry3d last_X_FC_ = Eigen::Isometry3d::Identity();
+};
+
+}  // namespace guidance
