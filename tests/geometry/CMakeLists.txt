@@ -1,1 +1,1 @@
-# (filled in by its component)
+walkguide_test(geometry_test SOURCES geometry_test.cpp LIBS guidance::geometry)

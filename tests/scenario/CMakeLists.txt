@@ -1,1 +1,1 @@
-# (filled in by its component)
+walkguide_test(scenario_test SOURCES scenario_test.cpp LIBS sim::world sim::files)

@@ -1,0 +1,80 @@
+// End to end: every shipped scenario run headless with the guidance against the simulated world,
+// ending as the seeds' experiments did (seed 000 section 4, seed 001 section 5).
+#include "sim/files/files.h"
+#include "sim/runner.h"
+#include "sim/walkers.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+
+namespace sim {
+namespace {
+
+RunResult RunShipped(const std::string& name, Scenario* scenario_out = nullptr) {
+  auto s = LoadShippedScenario(name);
+  EXPECT_TRUE(s) << s.error;
+  auto r = LoadRobotModel(s.value->robot_model);
+  EXPECT_TRUE(r) << r.error;
+  std::string error;
+  RunnerOptions o;
+  o.images_in_snapshot = false;
+  Runner runner(*s.value, *r.value, o, MakeSourceFactory("guidance", &error));
+  while (runner.Tick()) {
+  }
+  if (scenario_out) *scenario_out = *s.value;
+  return runner.Result();
+}
+
+const ApproachRecord* FindApproach(const RunResult& r, const std::string& obstacle, const std::string& action) {
+  for (const auto& a : r.approach)
+    if (a.obstacle == obstacle && a.action == action) return &a;
+  return nullptr;
+}
+
+class ShippedScenario : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(ShippedScenario, EndsAsItsScenarioExpectsWithoutCollision) {
+  Scenario s;
+  const RunResult r = RunShipped(GetParam(), &s);
+  ASSERT_FALSE(s.expect_outcome.empty()) << "every shipped scenario says how it should end";
+  EXPECT_EQ(r.outcome, s.expect_outcome);
+  EXPECT_TRUE(r.collisions.empty()) << r.collisions.front().obstacle << " " << r.collisions.front().part;
+  for (const auto& a : r.approach) EXPECT_LT(std::abs(a.foot_error), 0.015) << a.obstacle;
+}
+
+INSTANTIATE_TEST_SUITE_P(All, ShippedScenario, ::testing::ValuesIn(ShippedScenarios()),
+                         [](const auto& info) {
+                           std::string n = info.param;
+                           for (char& c : n)
+                             if (c == '-') c = '_';
+                           return n;
+                         });
+
+TEST(Seed000, JohnnieStepsOverTheBarrierWalksAroundTheBoxClimbsTheStairs) {
+  const RunResult r = RunShipped("johnnie-barrier-box-stairs");
+  EXPECT_EQ(r.outcome, "reached_goal");
+  EXPECT_NE(FindApproach(r, "barrier", "step_over"), nullptr);
+  EXPECT_NE(FindApproach(r, "stairs", "climb"), nullptr);
+  // The goal is on the top landing: the last footholds stand on the staircase's top.
+  ASSERT_FALSE(r.footholds.empty());
+  EXPECT_NEAR(r.footholds.back().z, 0.18, 1e-6);
+}
+
+TEST(Seed001, BartStepsOverTheRibbonInsertedWhileWalking) {
+  const RunResult r = RunShipped("bart-ribbon-inserted");
+  EXPECT_EQ(r.outcome, "reached_goal");
+  EXPECT_NE(FindApproach(r, "ribbon", "step_over"), nullptr);
+}
+
+TEST(Seed001, BartStopsInFrontOfTheBoxAndGoesOnWhenItIsRemoved) {
+  const RunResult r = RunShipped("bart-box-removed");
+  EXPECT_EQ(r.outcome, "reached_goal");
+  bool stopped_and_resumed = false;
+  for (const auto& s : r.stops) stopped_and_resumed |= s.reason == "no_feasible_sequence" && s.resumed_step.has_value();
+  EXPECT_TRUE(stopped_and_resumed);
+}
+
+}  // namespace
+}  // namespace sim
