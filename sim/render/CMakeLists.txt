@@ -5,3 +5,5 @@ target_include_directories(sim_render PUBLIC ${PROJECT_SOURCE_DIR})
 # sim::world is defined after this folder in sim/CMakeLists.txt; target names resolve at generate time.
 target_link_libraries(sim_render PUBLIC sim::world guidance::geometry Eigen3::Eigen opencv_core opencv_imgproc)
 walkguide_warnings(sim_render)
+# The sample loops (box downsampling, depth-tested spans) need the vectoriser to meet the 8 ms budget.
+target_compile_options(sim_render PRIVATE $<$<NOT:$<CONFIG:Debug>>:-O3>)

@@ -133,8 +133,9 @@ class Rasterizer {
     });
   }
 
-  // A planar face of a solid with outward normal n_W; only the side facing the camera is drawn.
-  void DrawFace(const Poly3& poly_W, const Eigen::Vector3d& n_W, std::uint8_t gray) {
+  // A planar face of a solid with outward normal n_W; only the side facing the camera is kept.
+  // Faces are queued and drawn by DrawSolids().
+  void AddFace(const Poly3& poly_W, const Eigen::Vector3d& n_W, std::uint8_t gray) {
     if (n_W.dot(p_WC_ - poly_W.front()) <= 0.0) return;  // back face
     poly_C_.clear();
     for (const auto& p : poly_W) poly_C_.push_back(X_CW_ * p);
@@ -145,22 +146,44 @@ class Rasterizer {
     const double d = n_C.dot(poly_C_.front());
     if (!(d < 0.0)) return;
     const auto& K = t_.K;
-    const double A = n_C.x() / (K.fx * d), B = n_C.y() / (K.fy * d);
-    const double C = (n_C.z() - n_C.x() * K.cx / K.fx - n_C.y() * K.cy / K.fy) / d;
+    Face f;
+    f.uv = uv_;
+    f.a = n_C.x() / (K.fx * d);
+    f.b = n_C.y() / (K.fy * d);
+    f.c = (n_C.z() - n_C.x() * K.cx / K.fx - n_C.y() * K.cy / K.fy) / d;
+    f.gray = gray;
+    for (const auto& p : uv_) {
+      box_min_ = box_min_.cwiseMin(p);
+      box_max_ = box_max_.cwiseMax(p);
+    }
+    faces_.push_back(std::move(f));
+  }
+
+  // Draws the queued faces through the inverse-depth buffer, cleared only where they can land.
+  void DrawSolids() {
+    if (faces_.empty()) return;
+    const int W = t_.K.width, H = t_.K.height;
+    const int x0 = std::clamp(static_cast<int>(std::floor(box_min_.x())), 0, W - 1);
+    const int x1 = std::clamp(static_cast<int>(std::ceil(box_max_.x())), 0, W - 1);
+    const int y0 = std::clamp(static_cast<int>(std::floor(box_min_.y())), 0, H - 1);
+    const int y1 = std::clamp(static_cast<int>(std::ceil(box_max_.y())), 0, H - 1);
+    t_.inv_depth(cv::Rect(x0, y0, x1 - x0 + 1, y1 - y0 + 1)).setTo(0.0f);
     cv::Mat& img = t_.color;
     cv::Mat& depth = t_.inv_depth;
-    ScanPolygon(uv_, K.width, K.height, [&](int y, int x0, int x1) {
-      std::uint8_t* c = img.ptr<std::uint8_t>(y);
-      float* z = depth.ptr<float>(y);
-      const double row = B * y + C;
-      for (int x = x0; x <= x1; ++x) {
-        const float iz = static_cast<float>(A * x + row);
-        if (iz > z[x]) {
-          z[x] = iz;
-          c[x] = gray;
+    for (const Face& f : faces_) {
+      ScanPolygon(f.uv, W, H, [&](int y, int xa, int xb) {
+        std::uint8_t* c = img.ptr<std::uint8_t>(y);
+        float* z = depth.ptr<float>(y);
+        const double row = f.b * y + f.c;
+        for (int x = xa; x <= xb; ++x) {
+          const float iz = static_cast<float>(f.a * x + row);
+          if (iz > z[x]) {
+            z[x] = iz;
+            c[x] = f.gray;
+          }
         }
-      }
-    });
+      });
+    }
   }
 
  private:
@@ -181,8 +204,16 @@ class Rasterizer {
   Eigen::Isometry3d X_CW_;
   Eigen::Vector3d p_WC_;
   double near_;
+  struct Face {
+    Poly2 uv;          // projected outline on the sample grid
+    double a, b, c;    // 1/z = a U + b V + c
+    std::uint8_t gray;
+  };
   Poly3 poly_C_, clipped_;
   Poly2 uv_;
+  std::vector<Face> faces_;
+  Eigen::Vector2d box_min_ = Eigen::Vector2d::Constant(std::numeric_limits<double>::infinity());
+  Eigen::Vector2d box_max_ = -box_min_;
 };
 
 // The black band of the given width just outside the area: one quad per edge plus a mitred
@@ -262,9 +293,47 @@ void CheckInputs(const SceneGeometry& scene, const guidance::CameraIntrinsics& K
   if (auto e = ValidateScene(scene); !e.empty()) throw std::invalid_argument("render: scene." + e);
 }
 
-// Renders into the thread's reusable output image (valid until the next call on this thread).
-cv::Mat RenderChecked(const SceneGeometry& scene, const guidance::CameraIntrinsics& K,
-                      const Eigen::Isometry3d& X_WC, int s, const SceneLook& look) {
+// The exact s x s box average of the sample grid (area anti-aliasing), rounded to the nearest
+// gray: rows are summed first (vectorisable), then each group of s columns.
+template <int S>
+void BoxDownsample(const cv::Mat& fine, cv::Mat& out) {
+  static thread_local std::vector<std::uint16_t> buffer;
+  const int W = out.cols, Wf = fine.cols;
+  buffer.resize(static_cast<std::size_t>(Wf));
+  std::uint16_t* __restrict sums = buffer.data();
+  constexpr unsigned kArea = S * S;
+  for (int y = 0; y < out.rows; ++y) {
+    const std::uint8_t* __restrict r0 = fine.ptr<std::uint8_t>(y * S);
+    for (int x = 0; x < Wf; ++x) sums[x] = r0[x];
+    for (int k = 1; k < S; ++k) {
+      const std::uint8_t* __restrict r = fine.ptr<std::uint8_t>(y * S + k);
+      for (int x = 0; x < Wf; ++x) sums[x] = static_cast<std::uint16_t>(sums[x] + r[x]);
+    }
+    std::uint8_t* __restrict o = out.ptr<std::uint8_t>(y);
+    for (int x = 0; x < W; ++x) {
+      unsigned acc = 0;
+      for (int k = 0; k < S; ++k) acc += sums[x * S + k];
+      o[x] = static_cast<std::uint8_t>((acc + kArea / 2) / kArea);
+    }
+  }
+}
+
+void Downsample(const cv::Mat& fine, int s, cv::Mat& out) {
+  switch (s) {
+    case 1: fine.copyTo(out); return;
+    case 2: BoxDownsample<2>(fine, out); return;
+    case 3: BoxDownsample<3>(fine, out); return;
+    case 4: BoxDownsample<4>(fine, out); return;
+    case 5: BoxDownsample<5>(fine, out); return;
+    case 6: BoxDownsample<6>(fine, out); return;
+    case 7: BoxDownsample<7>(fine, out); return;
+    default: BoxDownsample<8>(fine, out); return;
+  }
+}
+
+// Renders into `out` (created at the camera's size if it is not already).
+void RenderChecked(const SceneGeometry& scene, const guidance::CameraIntrinsics& K, const Eigen::Isometry3d& X_WC,
+                   int s, const SceneLook& look, cv::Mat& out) {
   static thread_local Target t;
   t.K = SampleGrid(K, s);
   t.color.create(t.K.height, t.K.width, CV_8UC1);
@@ -288,7 +357,6 @@ cv::Mat RenderChecked(const SceneGeometry& scene, const guidance::CameraIntrinsi
 
   // Solids through the inverse-depth buffer.
   t.inv_depth.create(t.K.height, t.K.width, CV_32FC1);
-  t.inv_depth.setTo(0.0f);
   const Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
   Poly3 face;
   for (const Box3& b : scene.boxes) {
@@ -301,7 +369,7 @@ cv::Mat RenderChecked(const SceneGeometry& scene, const guidance::CameraIntrinsi
         const Eigen::Vector3d fc = c + sign * h[axis] * R.col(axis);
         const Eigen::Vector3d du = h[u] * R.col(u), dv = h[v] * R.col(v);
         face = {fc - du - dv, fc + du - dv, fc + du + dv, fc - du + dv};
-        r.DrawFace(face, n, static_cast<std::uint8_t>(ShadeGray(look, b.gray, n)));
+        r.AddFace(face, n, static_cast<std::uint8_t>(ShadeGray(look, b.gray, n)));
       }
     }
   }
@@ -315,31 +383,35 @@ cv::Mat RenderChecked(const SceneGeometry& scene, const guidance::CameraIntrinsi
       const Eigen::Vector3d lift = cy.height * up;
       const Eigen::Vector3d n = (r0 + r1).normalized();
       face = {b0, b1, b1 + lift, b0 + lift};
-      r.DrawFace(face, n, static_cast<std::uint8_t>(ShadeGray(look, cy.gray, n)));
+      r.AddFace(face, n, static_cast<std::uint8_t>(ShadeGray(look, cy.gray, n)));
       top.push_back(b0 + lift);
     }
-    r.DrawFace(top, up, static_cast<std::uint8_t>(ShadeGray(look, cy.gray, up)));
+    r.AddFace(top, up, static_cast<std::uint8_t>(ShadeGray(look, cy.gray, up)));
   }
 
-  if (s == 1) return t.color;
-  static thread_local cv::Mat out;
-  // INTER_AREA with an integer factor is the exact s x s box average: area anti-aliasing.
-  cv::resize(t.color, out, cv::Size(K.width, K.height), 0.0, 0.0, cv::INTER_AREA);
-  return out;
+  r.DrawSolids();
+
+  out.create(K.height, K.width, CV_8UC1);
+  Downsample(t.color, s, out);
 }
 
-// Blur, then sensor noise (seed 000 section 5: blur from vibration; the camera adds noise after the optics).
-void Degrade(cv::Mat& img, const RenderOptions& o, std::uint64_t stream_seed) {
+// Blur, then sensor noise (seed 000 section 5: blur from vibration; the camera adds noise after
+// the optics). `out` is a fresh image for the caller.
+void Degrade(const cv::Mat& img, const RenderOptions& o, std::uint64_t stream_seed, cv::Mat& out) {
   const double sigma = std::hypot(o.blur_sigma, o.extra_blur);
-  if (sigma > 0.0) cv::GaussianBlur(img, img, cv::Size(0, 0), sigma, sigma, cv::BORDER_REPLICATE);
+  if (sigma > 0.0) {
+    cv::GaussianBlur(img, out, cv::Size(0, 0), sigma, sigma, cv::BORDER_REPLICATE);
+  } else {
+    img.copyTo(out);
+  }
   if (o.image_sigma > 0.0) {
     static thread_local cv::Mat noise, wide;
-    noise.create(img.size(), CV_16SC1);
+    noise.create(out.size(), CV_16SC1);
     cv::RNG rng(stream_seed);
     rng.fill(noise, cv::RNG::NORMAL, 0.0, o.image_sigma);
-    img.convertTo(wide, CV_16SC1);
+    out.convertTo(wide, CV_16SC1);
     wide += noise;
-    wide.convertTo(img, CV_8UC1);  // saturates at 0 and 255
+    wide.convertTo(out, CV_8UC1);  // saturates at 0 and 255
   }
 }
 
@@ -381,7 +453,9 @@ cv::Mat RenderView(const SceneGeometry& scene, const guidance::CameraIntrinsics&
                    int supersample, const SceneLook& look) {
   CheckInputs(scene, K, supersample, look);
   if (!ValidPose(X_WC)) return {};
-  return RenderChecked(scene, K, X_WC, supersample, look).clone();
+  cv::Mat out;
+  RenderChecked(scene, K, X_WC, supersample, look, out);
+  return out;
 }
 
 cv::Mat RenderView(const SceneGeometry& scene, const guidance::CameraIntrinsics& K, const Eigen::Isometry3d& X_WC,
@@ -398,10 +472,11 @@ StereoImages RenderStereo(const SceneGeometry& scene, const guidance::StereoCame
   StereoImages out;
   if (!ValidPose(X_WC)) return out;
   const Eigen::Isometry3d X_WR = X_WC * Eigen::Translation3d(camera.baseline, 0.0, 0.0);
-  out.left = RenderChecked(scene, camera.intrinsics, X_WC, options.supersample, options.look).clone();
-  out.right = RenderChecked(scene, camera.intrinsics, X_WR, options.supersample, options.look).clone();
-  Degrade(out.left, options, MixSeed(MixSeed(seed)));
-  Degrade(out.right, options, MixSeed(MixSeed(seed) + 1));
+  static thread_local cv::Mat sharp;
+  RenderChecked(scene, camera.intrinsics, X_WC, options.supersample, options.look, sharp);
+  Degrade(sharp, options, MixSeed(MixSeed(seed)), out.left);
+  RenderChecked(scene, camera.intrinsics, X_WR, options.supersample, options.look, sharp);
+  Degrade(sharp, options, MixSeed(MixSeed(seed) + 1), out.right);
   return out;
 }
 

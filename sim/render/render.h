@@ -37,7 +37,8 @@ struct RenderOptions {
   double blur_sigma = 0.7;    // px, Gaussian blur (motion and focus)
   double extra_blur = 0.0;    // px, added outside the steady phase (vibration); combined with
                               // blur_sigma as a second blur in sequence: sqrt(b^2 + e^2)
-  int supersample = 2;        // edge anti-aliasing factor (1 = none), 1..8
+  int supersample = 3;        // edge anti-aliasing factor (1 = none), 1..8; 3 keeps edges within
+                              // 0.3 px (docs/renderer.md)
   SceneLook look;
   std::string Validate() const;
 };
