@@ -79,6 +79,8 @@ SweepHit CollisionWorld::Sweep(const std::vector<SweepPose>& path, double half_l
                                double height) const {
   SweepHit result;
   if (path.size() < 2 || impl_->objects.empty()) return path.size() == 1 ? Overlap(path[0], half_length, half_width, height) : result;
+  // A convex cast that starts in contact may report nothing: test the start pose discretely first.
+  if (SweepHit start = Overlap(path[0], half_length, half_width, height); start.hit) return start;
   const auto shape = impl_->MakeBox(half_length, half_width, 0.5 * height);
   for (size_t i = 0; i + 1 < path.size(); ++i) {
     const SweepPose& a = path[i];

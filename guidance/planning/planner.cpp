@@ -299,7 +299,17 @@ struct Deadline {
 class StraightSearch {
  public:
   StraightSearch(Problem& pb, const Lane& lane, Deadline& dl, RefusalKeeper& refusals)
-      : pb_(pb), lane_(lane), dl_(dl), refusals_(refusals), ex_(*pb.active, *pb.checker, pb.options, true) {}
+      : pb_(pb), lane_(lane), dl_(dl), refusals_(refusals), ex_(*pb.active, *pb.checker, pb.options, true) {
+    // Every step advances by at least l_min, so the obstacle is passed after at most n steps: when that is
+    // within max_steps the depth limit never binds and equal states at different depths share a value.
+    double l_min = kInf;
+    for (const auto& p : pb.active->primitives) l_min = std::min(l_min, p.length);
+    if (l_min > 0) {
+      const double rear = std::min(pb.root.stance.pose.x, pb.root.swing.pose.x);
+      const double n = std::ceil((lane.x_pass + 0.5 * pb.active->foot.length - rear) / l_min) + 2;
+      depth_in_key_ = n > pb.options.max_steps;
+    }
+  }
 
   // Returns false when the deadline interrupted it; seq empty: no sequence.
   bool Solve(double rho, std::vector<int>* seq, std::vector<State>* states, std::vector<double>* apex) {
@@ -339,7 +349,7 @@ class StraightSearch {
     const double q = pb_.options.key_quantum;
     return Key{{Q(s.stance.pose.x, q), Q(s.stance.pose.y, q), Q(s.stance.pose.yaw, q), Q(s.swing.pose.x, q),
                 Q(s.swing.pose.y, q), Q(s.swing.pose.yaw, q), Q(s.last_length, q),
-                static_cast<long long>(s.stance_foot == Foot::kLeft), s.depth}};
+                static_cast<long long>(s.stance_foot == Foot::kLeft), depth_in_key_ ? s.depth : 0}};
   }
   double Value(const State& s) {
     const Key k = MakeKey(s);
@@ -378,6 +388,7 @@ class StraightSearch {
   double rho_ = 0.0;
   double value_ = kInf;
   bool aborted_ = false;
+  bool depth_in_key_ = true;
   long nodes_ = 0;
   std::unordered_map<Key, Entry, KeyHash> memo_;
 };
@@ -533,46 +544,157 @@ PlanResult PlanStraightExhaustive(Problem& pb, const PlanRequest& req) {
 // Goal search for a robot that side-steps and turns: A* over the primitive tree with an admissible,
 // consistent heuristic, collision checks made lazily when a node is taken from the open list, and
 // duplicate states pruned by dominance (cheaper and not deeper).
-struct GoalHeuristic {
-  double k_min = 1.0;
-  double reach = 1.0;  // m, the most the feet's midpoint can move in one step
-  double tol = 0.15;
-  std::vector<Eigen::Vector2d> targets;
-  std::vector<double> tail;  // lower bound of the path from target i through the rest
-
-  GoalHeuristic(const Problem& pb, double tolerance) : tol(tolerance), targets(pb.targets) {
+// Foot-travel lower bound: every step costs at least rho times the distance its swing foot travels
+// (rho = min over primitives of k / longest swing travel). Both feet must get near the target, so the
+// remaining cost is at least rho * max(2 * (midpoint distance - tolerance), G(L) + G(R)), where G is the
+// geodesic distance of a foot around obstacles it can never lift over (octagons inside their enlarged
+// footprints grown by half a foot width), minus the spread the feet may have at the end.
+// Admissible; A* re-expands a state reached more cheaply, so optimality does not need consistency.
+class GoalHeuristic {
+ public:
+  GoalHeuristic(const Problem& pb, double tolerance) : tol_(tolerance), targets_(pb.targets) {
     const RobotModel& r = *pb.active;
-    k_min = kInf;
-    for (const auto& p : r.primitives) k_min = std::min(k_min, p.cost);
-    // Exact maximum over pairs of successive primitives (for both feet) of |N - P_w| / 2.
-    reach = 1e-6;
     Expander ex(r, *pb.checker, pb.options, false);
-    for (Foot first : {Foot::kLeft, Foot::kRight}) {
+    std::vector<double> travel(r.primitives.size(), 1e-6);
+    double spread = (pb.root.stance.pose.p() - pb.root.swing.pose.p()).norm();
+    for (size_t j = 0; j < r.primitives.size(); ++j) {
+      travel[j] = std::max(travel[j], (ex.Target(pb.root, r.primitives[j]).p() - pb.root.swing.pose.p()).norm());
+      State s0;
+      spread = std::max(spread, ex.Target(s0, r.primitives[j]).p().norm());
+    }
+    for (Foot first : {Foot::kLeft, Foot::kRight})
       for (size_t i = 0; i < r.primitives.size(); ++i) {
         State s;
         s.stance_foot = first;
-        const Pose2 ps = ex.Target(s, r.primitives[i]);
         State s2;
-        s2.stance.pose = ps;
+        s2.stance.pose = ex.Target(s, r.primitives[i]);
         s2.stance_foot = Other(first);
         for (size_t j = 0; j < r.primitives.size(); ++j) {
           if (std::abs(r.primitives[j].length - r.primitives[i].length) > r.limits.max_length_change + 1e-9) continue;
-          reach = std::max(reach, 0.5 * ex.Target(s2, r.primitives[j]).p().norm());
+          travel[j] = std::max(travel[j], ex.Target(s2, r.primitives[j]).p().norm());
         }
       }
+    rho_ = kInf;
+    for (size_t j = 0; j < r.primitives.size(); ++j) rho_ = std::min(rho_, r.primitives[j].cost / travel[j]);
+    end_radius_ = tol_ + 0.5 * spread;
+    tail_.assign(targets_.size() + 1, 0.0);
+    for (size_t i = targets_.size(); i-- > 1;)
+      tail_[i - 1] = tail_[i] + std::max(0.0, (targets_[i] - targets_[i - 1]).norm() - 2 * tol_);
+    // Obstacles no swing can pass over.
+    double c_max = 0.0;
+    for (const auto& p : r.primitives) c_max = std::max(c_max, p.clearance);
+    double cap = pb.checker->floor_z();
+    for (const auto& so : pb.checker->solids())
+      if (so.cls != ObstacleClass::kGoAround) cap = std::max(cap, so.z_top_enlarged);
+    cap += c_max;
+    const double g = 0.5 * r.foot.width * (1 - 1e-9);
+    for (const auto& so : pb.checker->solids()) {
+      if (so.cls != ObstacleClass::kGoAround || so.z_top_enlarged <= cap) continue;
+      const double a0 = so.exmin, a1 = so.exmax, b0 = so.eymin, b1 = so.eymax;
+      blocks_.push_back({so.frame.Apply({a0, b0 - g}), so.frame.Apply({a1, b0 - g}), so.frame.Apply({a1 + g, b0}),
+                         so.frame.Apply({a1 + g, b1}), so.frame.Apply({a1, b1 + g}), so.frame.Apply({a0, b1 + g}),
+                         so.frame.Apply({a0 - g, b1}), so.frame.Apply({a0 - g, b0})});
     }
-    for (size_t i = 0; i < r.primitives.size(); ++i)
-      reach = std::max(reach, 0.5 * (ex.Target(pb.root, r.primitives[i]).p() - pb.root.swing.pose.p()).norm());
-    tail.assign(targets.size() + 1, 0.0);
-    for (size_t i = targets.size(); i-- > 1;)
-      tail[i - 1] = tail[i] + std::max(0.0, (targets[i] - targets[i - 1]).norm() - 2 * tol);
+    if (blocks_.empty()) return;
+    for (const auto& b : blocks_)
+      for (const auto& v : b)
+        if (!InsideAny(v)) verts_.push_back(v);
+    // Geodesic from every vertex to every target (Dijkstra on the visibility graph), unless an
+    // obstacle comes near the target, where the end spread would no longer bound the geodesic.
+    for (const auto& t : targets_) {
+      bool usable = true;
+      for (const auto& b : blocks_) usable = usable && DistanceToConvex(b, t) > end_radius_;
+      std::vector<double> d(verts_.size(), kInf);
+      if (usable) {
+        std::vector<bool> done(verts_.size(), false);
+        for (size_t i = 0; i < verts_.size(); ++i)
+          if (Visible(verts_[i], t)) d[i] = (verts_[i] - t).norm();
+        for (size_t it = 0; it < verts_.size(); ++it) {
+          size_t u = verts_.size();
+          for (size_t i = 0; i < verts_.size(); ++i)
+            if (!done[i] && (u == verts_.size() || d[i] < d[u])) u = i;
+          if (u == verts_.size() || !std::isfinite(d[u])) break;
+          done[u] = true;
+          for (size_t i = 0; i < verts_.size(); ++i)
+            if (!done[i] && Visible(verts_[u], verts_[i])) d[i] = std::min(d[i], d[u] + (verts_[u] - verts_[i]).norm());
+        }
+      }
+      usable_.push_back(usable);
+      geo_.push_back(std::move(d));
+    }
   }
+
   double operator()(const State& s) const {
-    if (s.target >= static_cast<int>(targets.size())) return 0.0;
-    const double d = std::max(0.0, Midpoint2Target(s, targets[static_cast<size_t>(s.target)]) - tol) +
-                     tail[static_cast<size_t>(s.target)];
-    return k_min * d / reach;
+    if (s.target >= static_cast<int>(targets_.size())) return 0.0;
+    const size_t i = static_cast<size_t>(s.target);
+    const double mid = 2 * (std::max(0.0, Midpoint2Target(s, targets_[i]) - tol_) + tail_[i]);
+    double feet = 0.0;
+    if (!blocks_.empty() && usable_[i])
+      feet = std::max(0.0, Geodesic(s.stance.pose.p(), i) - end_radius_) +
+             std::max(0.0, Geodesic(s.swing.pose.p(), i) - end_radius_) + 2 * tail_[i];
+    return rho_ * std::max(mid, feet);
   }
+
+ private:
+  static double Cross2(const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return a.x() * b.y() - a.y() * b.x(); }
+  // Strictly inside a convex polygon (counter-clockwise), by more than a hair.
+  static bool StrictlyInside(const Polygon2& p, const Eigen::Vector2d& q) {
+    for (size_t k = 0; k < p.size(); ++k) {
+      const Eigen::Vector2d e = p[(k + 1) % p.size()] - p[k];
+      if (Cross2(e, q - p[k]) <= 1e-9 * e.norm()) return false;
+    }
+    return true;
+  }
+  bool InsideAny(const Eigen::Vector2d& q) const {
+    return std::any_of(blocks_.begin(), blocks_.end(), [&](const Polygon2& b) { return StrictlyInside(b, q); });
+  }
+  static double DistanceToConvex(const Polygon2& p, const Eigen::Vector2d& q) {
+    if (StrictlyInside(p, q)) return 0.0;
+    return DistanceToBoundary(p, q);
+  }
+  // The open segment a-b passes through a block's interior (Cyrus-Beck clipping).
+  bool Visible(const Eigen::Vector2d& a, const Eigen::Vector2d& b) const {
+    const Eigen::Vector2d d = b - a;
+    for (const Polygon2& p : blocks_) {
+      double t0 = 0.0, t1 = 1.0;
+      bool outside = false;
+      for (size_t k = 0; k < p.size() && !outside; ++k) {
+        const Eigen::Vector2d e = p[(k + 1) % p.size()] - p[k];
+        const double en = e.norm();
+        // Inside means Cross(e, x - p_k) > eps * |e|; along the segment: num + t * den > 0.
+        const double num = Cross2(e, a - p[k]) - 1e-9 * en, den = Cross2(e, d);
+        if (std::abs(den) < 1e-15) {
+          if (num <= 0) outside = true;
+        } else if (den > 0) {
+          t0 = std::max(t0, -num / den);
+        } else {
+          t1 = std::min(t1, -num / den);
+        }
+        if (t0 >= t1) outside = true;
+      }
+      if (!outside) return false;
+    }
+    return true;
+  }
+  double Geodesic(const Eigen::Vector2d& x, size_t i) const {
+    if (InsideAny(x)) return 0.0;  // an unchecked pose inside an obstacle: no information
+    const Eigen::Vector2d& t = targets_[i];
+    if (Visible(x, t)) return (x - t).norm();
+    double best = kInf;
+    for (size_t k = 0; k < verts_.size(); ++k) {
+      const double via = (x - verts_[k]).norm() + geo_[i][k];
+      if (via < best && Visible(x, verts_[k])) best = via;
+    }
+    return std::isfinite(best) ? best : (x - t).norm();
+  }
+
+  double tol_ = 0.15, rho_ = 1.0, end_radius_ = 0.0;
+  std::vector<Eigen::Vector2d> targets_;
+  std::vector<double> tail_;
+  std::vector<Polygon2> blocks_;
+  Polygon2 verts_;
+  std::vector<bool> usable_;
+  std::vector<std::vector<double>> geo_;
 };
 
 struct GoalNode {
@@ -606,10 +728,45 @@ State Child(const Expander& ex, const State& s, const Primitive& p, const Proble
   return c;
 }
 
+// Closed set with dominance: a state already expanded at the same depth with no more cost covers it (the
+// depth matters: at the horizon a sequence ends and is scored by g + h, so a shallower state is no better).
+class ClosedSet {
+ public:
+  bool Dominated(const Key& k, double g, int depth) const {
+    auto it = head_.find(k);
+    for (int i = it == head_.end() ? -1 : it->second; i >= 0; i = entries_[static_cast<size_t>(i)].next)
+      if (entries_[static_cast<size_t>(i)].g <= g && entries_[static_cast<size_t>(i)].depth == depth) return true;
+    return false;
+  }
+  void Add(const Key& k, double g, int depth) {
+    auto [it, inserted] = head_.try_emplace(k, -1);
+    entries_.push_back({g, depth, it->second});
+    it->second = static_cast<int>(entries_.size() - 1);
+  }
+  void Clear() { head_.clear(), entries_.clear(); }
+
+ private:
+  struct Entry {
+    double g;
+    int depth, next;
+  };
+  std::unordered_map<Key, int, KeyHash> head_;
+  std::vector<Entry> entries_;
+};
+
+Key GoalKey(const State& s, double q) {
+  return Key{{Q(s.stance.pose.x, q), Q(s.stance.pose.y, q), Q(s.stance.pose.yaw, q), Q(s.swing.pose.x, q),
+              Q(s.swing.pose.y, q), Q(s.swing.pose.yaw, q), Q(s.last_length, q),
+              static_cast<long long>(s.stance_foot == Foot::kLeft), s.target}};
+}
+
+// Weighted A* passes with decreasing weights (anytime, like ARA*): each pass orders by g + w h and
+// prunes by the incumbent's cost with the admissible g + h; the pass with w = 1 proves the optimum.
 PlanResult PlanGoal(Problem& pb, const PlanRequest& req, Deadline& dl) {
   PlanResult res;
   RefusalKeeper refusals;
   const RobotModel& r = *pb.active;
+  const PlannerOptions& o = pb.options;
   pb.root.target = AdvanceTargets(pb.root, 0, pb.targets, req.goal_tolerance);
   if (pb.root.target >= static_cast<int>(pb.targets.size())) {
     res.status = PlanResult::Status::kFound;
@@ -617,79 +774,113 @@ PlanResult PlanGoal(Problem& pb, const PlanRequest& req, Deadline& dl) {
     return res;
   }
   const GoalHeuristic h(pb, req.goal_tolerance);
-  Expander ex(r, *pb.checker, pb.options, true);
-  std::vector<GoalNode> nodes{{pb.root, -1, -1, 0.0, 0.0}};
-  struct Open {
-    double f, g;
-    int node;
-    bool operator<(const Open& o) const { return f > o.f || (f == o.f && g < o.g); }  // min f, then deeper
-  };
-  std::priority_queue<Open> open;
-  open.push({h(pb.root), 0.0, 0});
+  Expander ex(r, *pb.checker, o, true);
   const int n_targets = static_cast<int>(pb.targets.size());
-  std::unordered_map<Key, std::vector<std::pair<double, int>>, KeyHash> closed;
-  const double q = pb.options.key_quantum;
-  int best_partial = -1;
-  double best_partial_h = kInf;
-  while (!open.empty()) {
-    if (dl.Check() || res.nodes_expanded >= pb.options.max_nodes) break;
-    const Open top = open.top();
-    open.pop();
-    GoalNode& n = nodes[static_cast<size_t>(top.node)];
-    const State& s = n.s;
-    const Key k{{Q(s.stance.pose.x, q), Q(s.stance.pose.y, q), Q(s.stance.pose.yaw, q), Q(s.swing.pose.x, q),
-                 Q(s.swing.pose.y, q), Q(s.swing.pose.yaw, q), Q(s.last_length, q),
-                 static_cast<long long>(s.stance_foot == Foot::kLeft), s.target}};
-    auto& seen = closed[k];
-    if (std::any_of(seen.begin(), seen.end(), [&](const auto& e) { return e.first <= n.g && e.second <= s.depth; }))
-      continue;
-    if (n.parent >= 0) {  // lazy check of the edge that led here
-      const GoalNode& par = nodes[static_cast<size_t>(n.parent)];
-      Expander::Edge e = ex.Apply(par.s, n.prim);
+  struct Pending {
+    int parent;  // index into expanded
+    int prim;
+    double g;
+  };
+  struct Open {
+    double key, g, f;
+    int pending;
+    bool operator<(const Open& b) const { return key > b.key || (key == b.key && g < b.g); }  // min key, deeper
+  };
+  std::vector<Pending> pending;
+  std::vector<GoalNode> expanded;
+  ClosedSet closed;
+  double best_cost = kInf;
+  bool best_reaches = false, aborted = false, proven = false;
+  std::vector<PlannedStep> best_steps, partial_steps;
+  double partial_cost = 0.0;
+  for (double w : o.heuristic_weights) {
+    pending.clear(), expanded.clear(), closed.Clear();
+    std::priority_queue<Open> open;
+    int best_partial = -1;
+    double best_partial_h = kInf;
+    auto expand = [&](int ei) {
+      const State parent = expanded[static_cast<size_t>(ei)].s;
+      const double g0 = expanded[static_cast<size_t>(ei)].g;
+      for (int i : pb.graph.Successors(parent.last_length)) {
+        const Primitive& p = r.primitives[static_cast<size_t>(i)];
+        const State c = Child(ex, parent, p, pb, req.goal_tolerance);
+        const double g = g0 + p.cost, hv = h(c), f = g + hv;
+        if (f >= best_cost - 1e-12) continue;  // cannot beat the incumbent
+        pending.push_back({ei, i, g});
+        open.push({g + w * hv, g, f, static_cast<int>(pending.size() - 1)});
+      }
+    };
+    expanded.push_back({pb.root, -1, -1, 0.0, 0.0});
+    closed.Add(GoalKey(pb.root, o.key_quantum), 0.0, 0);
+    expand(0);
+    int found = -1;
+    double found_f = kInf;
+    while (!open.empty()) {
+      if (dl.Check() || res.nodes_expanded >= o.max_nodes) {
+        aborted = true;
+        break;
+      }
+      const Open top = open.top();
+      open.pop();
+      if (top.f >= best_cost - 1e-12) continue;
+      const Pending pd = pending[static_cast<size_t>(top.pending)];
+      const State& par = expanded[static_cast<size_t>(pd.parent)].s;
+      State c = Child(ex, par, r.primitives[static_cast<size_t>(pd.prim)], pb, req.goal_tolerance);
+      const Key k = GoalKey(c, o.key_quantum);
+      if (closed.Dominated(k, pd.g, c.depth)) continue;
+      Expander::Edge e = ex.Apply(par, pd.prim);  // lazy: checked only when taken from the open list
       if (!e.ok) {
-        refusals.Offer(e.refusal, -h(par.s));
+        refusals.Offer(e.refusal, -h(par));
         continue;
       }
-      nodes[static_cast<size_t>(top.node)].s.stance = e.child.stance;
-      nodes[static_cast<size_t>(top.node)].apex = e.apex_z;
+      c.stance = e.child.stance;
+      closed.Add(k, pd.g, c.depth);
+      expanded.push_back({c, pd.parent, pd.prim, pd.g, e.apex_z});
+      const int ei = static_cast<int>(expanded.size() - 1);
+      const double hv = top.f - top.g;
+      if (hv < best_partial_h) best_partial_h = hv, best_partial = ei;
+      if (c.target >= n_targets || c.depth >= o.horizon_steps) {
+        found = ei;
+        found_f = top.f;
+        break;
+      }
+      ++res.nodes_expanded;
+      expand(ei);
     }
-    const GoalNode& v = nodes[static_cast<size_t>(top.node)];
-    seen.emplace_back(v.g, v.s.depth);
-    const double hv = h(v.s);
-    if (v.s.depth > 0 && hv < best_partial_h) best_partial_h = hv, best_partial = top.node;
-    if (v.s.target >= n_targets || v.s.depth >= pb.options.horizon_steps) {
-      res.status = PlanResult::Status::kFound;
-      res.steps = PathTo(nodes, top.node, r);
-      res.cost = top.f;
-      res.reaches_target = v.s.target >= n_targets;
-      res.edges_checked = ex.checks();
-      return res;
+    if (found >= 0 && found_f < best_cost) {
+      best_cost = found_f;
+      best_steps = PathTo(expanded, found, r);
+      best_reaches = expanded[static_cast<size_t>(found)].s.target >= n_targets;
     }
-    ++res.nodes_expanded;
-    const State vs = v.s;
-    const double vg = v.g;
-    for (int i : pb.graph.Successors(vs.last_length)) {
-      const Primitive& p = r.primitives[static_cast<size_t>(i)];
-      GoalNode c{Child(ex, vs, p, pb, req.goal_tolerance), top.node, i, vg + p.cost, 0.0};
-      const double f = c.g + h(c.s);
-      nodes.push_back(c);
-      open.push({f, c.g, static_cast<int>(nodes.size() - 1)});
+    if (aborted) {
+      if (best_partial >= 0) {
+        partial_steps = PathTo(expanded, best_partial, r);
+        partial_cost = expanded[static_cast<size_t>(best_partial)].g + best_partial_h;
+      }
+      break;
     }
+    if (w <= 1.0) proven = true;
   }
   res.edges_checked = ex.checks();
-  if (open.empty()) {
+  if (!best_steps.empty()) {
+    res.status = aborted || !proven ? (aborted ? PlanResult::Status::kDeadline : PlanResult::Status::kFound)
+                                    : PlanResult::Status::kFound;
+    res.steps = best_steps;
+    res.cost = best_cost;
+    res.reaches_target = best_reaches;
+    return res;
+  }
+  if (!aborted) {
     res.status = PlanResult::Status::kBlocked;
     res.refusal = refusals.best;
     if (res.refusal.kind == RefusalKind::kNone) res.refusal.detail = "no feasible step";
     return res;
   }
-  // Deadline: the checked partial sequence that got closest to the target (every step of it is safe).
+  // Deadline before any complete sequence: the checked partial sequence that got closest (each step safe).
   res.status = PlanResult::Status::kDeadline;
   res.refusal = refusals.best;
-  if (best_partial >= 0) {
-    res.steps = PathTo(nodes, best_partial, r);
-    res.cost = nodes[static_cast<size_t>(best_partial)].g + best_partial_h;
-  }
+  res.steps = partial_steps;
+  res.cost = partial_cost;
   return res;
 }
 
@@ -793,6 +984,13 @@ std::string PlannerOptions::Validate() const {
   if (!(key_quantum > 0) || key_quantum > 1e-3) return "planner: key_quantum must be in (0, 1e-3]";
   if (!(ratio_tolerance >= 0)) return "planner: ratio_tolerance must be >= 0";
   if (max_ratio_iterations < 1) return "planner: max_ratio_iterations must be >= 1";
+  if (heuristic_weights.empty()) return "planner: heuristic_weights must not be empty";
+  for (size_t i = 0; i < heuristic_weights.size(); ++i) {
+    if (!(heuristic_weights[i] >= 1.0) || !std::isfinite(heuristic_weights[i]))
+      return "planner: heuristic_weights must be finite and >= 1";
+    if (i > 0 && heuristic_weights[i] > heuristic_weights[i - 1])
+      return "planner: heuristic_weights must not increase";
+  }
   return {};
 }
 

@@ -28,6 +28,9 @@ struct PlannerOptions {
   double key_quantum = 1e-6;             // m and rad: states closer than this are the same state
   double ratio_tolerance = 1e-12;        // Dinkelbach iterations stop when F(rho) > -tolerance
   int max_ratio_iterations = 60;
+  // Goal search: weighted A* passes (anytime, like ARA*); each weight >= 1, non-increasing. A last weight
+  // of 1 proves the optimum; a deadline returns the best sequence of the passes completed so far.
+  std::vector<double> heuristic_weights = {1.5, 1.0};
   std::string Validate() const;
 };
 

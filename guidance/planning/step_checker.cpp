@@ -271,11 +271,27 @@ SwingResult StepChecker::CheckSwing(const Foothold& from, const Foothold& to, do
   }
   r.apex_z = top + clearance;
   // The swept box: constant yaw per piece, grown by what the turn of that piece could add at a corner.
-  const std::vector<SweepPose> profile = SwingProfile(from, to, r.apex_z, robot_.margins);
   const double dyaw = std::abs(WrapAngle(to.pose.yaw - from.pose.yaw));
   const int pieces = std::max(1, static_cast<int>(std::ceil(dyaw / options_.max_sweep_yaw_step)));
   const double piece_turn = dyaw / pieces;
   const double grow = 0.5 * std::hypot(robot_.foot.length, robot_.foot.width) * piece_turn * 0.5;
+  // Nothing near the swept area: Bullet could not hit anything. A turning foot's corners stay within the
+  // sagitta r (1 - cos(turn / 2)) of the hull of its end poses; the pieces add `grow`.
+  bool near = false;
+  if (!solids_.empty()) {
+    const double sagitta = 0.5 * std::hypot(robot_.foot.length, robot_.foot.width) * (1 - std::cos(0.5 * dyaw));
+    const double g2 = 2 * (grow + sagitta) + 1e-6;
+    Polygon2 gp = RectangleCorners(from.pose.p(), from.pose.yaw, robot_.foot.length + g2, robot_.foot.width + g2);
+    const Polygon2 gb = RectangleCorners(to.pose.p(), to.pose.yaw, robot_.foot.length + g2, robot_.foot.width + g2);
+    gp.insert(gp.end(), gb.begin(), gb.end());
+    const Polygon2 hull = ConvexHull(gp);
+    for (const Solid& s : solids_) near = near || ConvexOverlap(hull, s.enlarged);
+  }
+  if (!near) {
+    r.ok = true;
+    return r;
+  }
+  const std::vector<SweepPose> profile = SwingProfile(from, to, r.apex_z, robot_.margins);
   const double skin = options_.sweep_skin;
   for (size_t i = 0; i + 1 < profile.size(); ++i) {
     for (int k = 0; k < pieces; ++k) {

@@ -1,0 +1,115 @@
+// The Bullet world and the foothold / swing checks on hand-made cases with known answers.
+#include "guidance/planning/collision_world.h"
+#include "guidance/planning/step_checker.h"
+#include "test_robots.h"
+
+#include <gtest/gtest.h>
+
+namespace guidance {
+namespace {
+
+using testing::Box;
+using testing::Johnnie;
+using testing::Stairs;
+
+TEST(CollisionWorld, SweepHitsAndMisses) {
+  const CollisionWorld w({{5, 0, 1.0, 0.0, 0.0, 0.1, 0.5, 0.0, 0.2}});
+  EXPECT_EQ(w.size(), 1u);
+  // Sliding at 0.1 m through a 0.2 m high box: hit, reported with the box's id.
+  SweepHit h = w.Sweep({{0, 0, 0.1, 0}, {2, 0, 0.1, 0}}, 0.1, 0.05, 0.05);
+  ASSERT_TRUE(h.hit);
+  EXPECT_EQ(h.id, 5);
+  // The front of the foot (x + 0.1) meets the box face at x = 0.9: fraction 0.4 of the 2 m sweep.
+  EXPECT_NEAR(h.fraction, 0.4, 0.01);
+  // Above it: no hit; beside it: no hit.
+  EXPECT_FALSE(w.Sweep({{0, 0, 0.21, 0}, {2, 0, 0.21, 0}}, 0.1, 0.05, 0.05).hit);
+  EXPECT_FALSE(w.Sweep({{0, 0.6, 0.0, 0}, {2, 0.6, 0.0, 0}}, 0.1, 0.05, 0.05).hit);
+  // Starting inside it: hit.
+  EXPECT_TRUE(w.Sweep({{1.0, 0, 0.05, 0}, {1.0, 0, 0.5, 0}}, 0.1, 0.05, 0.05).hit);
+  EXPECT_TRUE(w.Overlap({1.05, 0.3, 0.0, 0.3}, 0.1, 0.05, 0.05).hit);
+  EXPECT_FALSE(w.Overlap({1.5, 0.0, 0.0, 0.0}, 0.1, 0.05, 0.05).hit);
+}
+
+TEST(StepChecker, StanceOnFloorTreadsAndEdges) {
+  const RobotModel j = Johnnie();
+  CheckOptions o;
+  o.k_sigma = 0;
+  const StepChecker c({Stairs(5, 1.0, 0.0, 1.0, {{0.3, 0.06}, {0.3, 0.06}, {0.6, 0.06}})}, {}, j, o);
+  // Floor, well before the first riser (eps1 = 0.02 and the foot's half length 0.11).
+  StanceResult r = c.CheckStance({1.0 - 0.11 - 0.03, 0.0, 0.0});
+  EXPECT_TRUE(r.ok);
+  EXPECT_DOUBLE_EQ(r.foothold.z, 0.0);
+  // Toe within eps1 of the first riser: refused, naming the staircase.
+  r = c.CheckStance({1.0 - 0.11 - 0.01, 0.0, 0.0});
+  EXPECT_FALSE(r.ok);
+  EXPECT_EQ(r.refusal.obstacle_id, 5);
+  // Centred on tread 1: on it, at its height.
+  r = c.CheckStance({1.0 + 0.145, 0.2, 0.0});
+  ASSERT_TRUE(r.ok) << r.refusal.detail;
+  EXPECT_NEAR(r.foothold.z, 0.06, 1e-12);
+  EXPECT_EQ(r.foothold.surface, 5000);
+  // Across the edge between tread 1 and 2: refused as straddling.
+  r = c.CheckStance({1.3, 0.0, 0.0});
+  EXPECT_FALSE(r.ok);
+  EXPECT_EQ(r.refusal.kind, RefusalKind::kStance);
+  // On the top tread.
+  r = c.CheckStance({1.9, 0.0, 0.0});
+  ASSERT_TRUE(r.ok);
+  EXPECT_NEAR(r.foothold.z, 0.18, 1e-12);
+  // Hanging over the side of the staircase: refused.
+  EXPECT_FALSE(c.CheckStance({1.9, 0.5, 0.0}).ok);
+}
+
+TEST(StepChecker, SwingOverBarrierNeedsClearanceAndRoom) {
+  const RobotModel j = Johnnie();
+  const StepChecker c({Box(3, ObstacleClass::kStepOver, 0.3, 0.0, 0.0, 0.04, 0.8, 0.08)}, {}, j, {});
+  const Foothold from{{-0.2, 0.0, 0.0}, 0.0, -1};
+  // Landing 0.2 m beyond: the swing clears the 0.08 barrier by c at the apex.
+  SwingResult r = c.CheckSwing(from, {{0.58, 0.0, 0.0}, 0.0, -1}, 0.05);
+  ASSERT_TRUE(r.ok) << r.refusal.detail;
+  EXPECT_NEAR(r.apex_z, 0.08 + 0.05, 1e-12);
+  // Landing so close behind it that the heel comes down onto it (Delta_a): the sweep hits it.
+  r = c.CheckSwing(from, {{0.3 + 0.02 + 0.11 + 0.005, 0.0, 0.0}, 0.0, -1}, 0.05);
+  EXPECT_FALSE(r.ok);
+  EXPECT_EQ(r.refusal.kind, RefusalKind::kSwing);
+  EXPECT_EQ(r.refusal.obstacle_id, 3);
+  // Too high a barrier for the robot: refused by its limit before any sweep.
+  const StepChecker high({Box(4, ObstacleClass::kStepOver, 0.3, 0.0, 0.0, 0.04, 0.8, 0.12)}, {}, j, {});
+  r = high.CheckSwing(from, {{0.58, 0.0, 0.0}, 0.0, -1}, 0.05);
+  EXPECT_FALSE(r.ok);
+  EXPECT_EQ(r.refusal.kind, RefusalKind::kLimit);
+  // A go-around box is never lifted over: a 0.07 m one lies above the plain swing (c = 0.05) and stops it,
+  // though a step-over barrier that high would be cleared.
+  const StepChecker box({Box(6, ObstacleClass::kGoAround, 0.3, 0.0, 0.0, 0.04, 0.8, 0.07)}, {}, j, {});
+  r = box.CheckSwing(from, {{0.58, 0.0, 0.0}, 0.0, -1}, 0.05);
+  EXPECT_FALSE(r.ok);
+  EXPECT_EQ(r.refusal.kind, RefusalKind::kSwing);
+  // Beside the box: free.
+  EXPECT_TRUE(box.CheckSwing({{-0.2, 0.6, 0.0}, 0.0, -1}, {{0.58, 0.6, 0.3}, 0.0, -1}, 0.05).ok);
+}
+
+TEST(StepChecker, UncertaintyEnlargesObstacles) {
+  const RobotModel j = Johnnie();
+  Obstacle b = Box(3, ObstacleClass::kGoAround, 1.0, 0.0, 0.0, 0.4, 0.5, 0.45);
+  const Pose2 near{1.0 - 0.2 - 0.02 - 0.11 - 0.01, 0.0, 0.0};  // 1 cm outside eps1
+  EXPECT_TRUE(StepChecker({b}, {}, j, {}).CheckStance(near).ok);
+  b.sigma_pos = 0.01;  // k_sigma 2: 2 cm more
+  EXPECT_FALSE(StepChecker({b}, {}, j, {}).CheckStance(near).ok);
+}
+
+TEST(StepChecker, SwingProfileFollowsSeed001Fig3) {
+  const SecurityMargins m{0.02, 0.02, 0.05, 0.05};
+  const auto p = SwingProfile({{0, 0, 0}, 0.0, -1}, {{0.6, 0, 0}, 0.06, -1}, 0.2, m);
+  ASSERT_EQ(p.size(), 4u);
+  EXPECT_NEAR(p[1].x, 0.05, 1e-12);
+  EXPECT_NEAR(p[1].z, 0.2, 1e-12);
+  EXPECT_NEAR(p[2].x, 0.55, 1e-12);
+  EXPECT_NEAR(p[3].z, 0.06, 1e-12);
+  // Shorter than Delta_b + Delta_a: both scaled, no flat part.
+  const auto q = SwingProfile({{0, 0, 0}, 0.0, -1}, {{0.05, 0, 0}, 0.0, -1}, 0.1, m);
+  ASSERT_EQ(q.size(), 3u);
+  EXPECT_NEAR(q[1].x, 0.025, 1e-12);
+}
+
+}  // namespace
+}  // namespace guidance

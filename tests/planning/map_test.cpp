@@ -1,0 +1,148 @@
+#include "guidance/map/local_map.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <stdexcept>
+
+namespace guidance {
+namespace {
+
+Obstacle Obs(double x, double y, double yaw, double sigma, ObstacleClass cls = ObstacleClass::kGoAround) {
+  Obstacle o;
+  o.cls = cls;
+  o.pose = {x, y, yaw};
+  o.length = 0.4, o.width = 0.5, o.height = 0.45;
+  o.sigma_pos = sigma, o.sigma_size = sigma, o.sigma_yaw = 0.02;
+  return o;
+}
+
+Polygon2 Rect(double x0, double x1, double y0, double y1) { return {{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}}; }
+
+TEST(LocalMap, FusionShrinksUncertaintyByInverseVariance) {
+  LocalMap map;
+  MapObservation a;
+  a.obstacles = {Obs(2.00, 0.10, 0.0, 0.02)};
+  a.visible_F = Rect(0.5, 4, -1.5, 1.5);
+  map.Update(a);
+  MapObservation b = a;
+  b.obstacles = {Obs(2.04, 0.10, 0.0, 0.02)};
+  const MapUpdateStats s = map.Update(b);
+  EXPECT_EQ(s.fused, 1);
+  ASSERT_EQ(map.obstacles().size(), 1u);
+  const Obstacle& o = map.obstacles()[0];
+  EXPECT_NEAR(o.pose.x, 2.02, 1e-12);                 // equal weights: the mean
+  EXPECT_NEAR(o.sigma_pos, 0.02 / std::sqrt(2.0), 1e-12);
+  // A sharper observation pulls harder: weights 1/0.02^2 and 1/0.005^2.
+  MapObservation c = a;
+  c.obstacles = {Obs(2.10, 0.10, 0.0, 0.005)};
+  map.Update(c);
+  const double w1 = 1 / (0.02 * 0.02 / 2), w2 = 1 / (0.005 * 0.005);
+  EXPECT_NEAR(map.obstacles()[0].pose.x, (w1 * 2.02 + w2 * 2.10) / (w1 + w2), 1e-12);
+  EXPECT_NEAR(map.obstacles()[0].sigma_pos, 1 / std::sqrt(w1 + w2), 1e-12);
+  EXPECT_EQ(map.obstacles()[0].id, 0);
+}
+
+TEST(LocalMap, BoxYawAmbiguityByPiAndHalfPi) {
+  LocalMap map;
+  MapObservation a;
+  a.obstacles = {Obs(2.0, 0.0, 0.1, 0.01)};
+  map.Update(a);
+  a.obstacles = {Obs(2.0, 0.0, 0.1 + kPi, 0.01)};  // the same box seen with its axes flipped
+  map.Update(a);
+  EXPECT_NEAR(map.obstacles()[0].pose.yaw, 0.1, 1e-9);
+  Obstacle swapped = Obs(2.0, 0.0, 0.1 + kPi / 2, 0.01);
+  std::swap(swapped.length, swapped.width);
+  a.obstacles = {swapped};
+  map.Update(a);
+  EXPECT_NEAR(map.obstacles()[0].pose.yaw, 0.1, 1e-9);
+  EXPECT_NEAR(map.obstacles()[0].length, 0.4, 1e-9);
+  EXPECT_NEAR(map.obstacles()[0].width, 0.5, 1e-9);
+}
+
+TEST(LocalMap, KeepsOutOfViewRemovesWhenSeenEmpty) {
+  MapOptions opt;
+  opt.misses_to_remove = 2;
+  LocalMap map(opt);
+  MapObservation a;
+  a.obstacles = {Obs(2.0, 0.0, 0.0, 0.01), Obs(2.0, 2.0, 0.0, 0.01)};
+  a.visible_F = Rect(0.5, 4, -3, 3);
+  map.Update(a);
+  ASSERT_EQ(map.obstacles().size(), 2u);
+  // Looking elsewhere: nothing observed, nothing in view: both kept.
+  MapObservation away;
+  away.visible_F = Rect(5, 8, -1, 1);
+  for (int i = 0; i < 5; ++i) map.Update(away);
+  EXPECT_EQ(map.obstacles().size(), 2u);
+  // The first box's place is in view but empty: one miss keeps it, the second removes it.
+  MapObservation empty;
+  empty.visible_F = Rect(0.5, 4, -1, 1);
+  empty.obstacles = {};
+  EXPECT_EQ(map.Update(empty).removed, 0);
+  const MapUpdateStats s = map.Update(empty);
+  EXPECT_EQ(s.removed, 1);
+  ASSERT_EQ(map.obstacles().size(), 1u);
+  EXPECT_NEAR(map.obstacles()[0].pose.y, 2.0, 1e-12);  // the one out of view stays
+  // Seen as free floor: removed at once.
+  MapObservation free;
+  free.free_region_F = Rect(1, 3, 1, 3);
+  EXPECT_EQ(map.Update(free).removed, 1);
+  EXPECT_TRUE(map.obstacles().empty());
+}
+
+TEST(LocalMap, MoveToNextFootAndBackIsExact) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1, 1);
+  LocalMap map;
+  MapObservation a;
+  for (int i = 0; i < 30; ++i) a.obstacles.push_back(Obs(3 * u(rng) + 4, 3 * u(rng), 3 * u(rng), 0.01));
+  a.boundary_F = Rect(-1, 8, -2, 2);
+  map.Update(a);
+  const std::vector<Obstacle> before = map.obstacles();
+  const Polygon2 boundary = map.boundary();
+  double max_err = 0;
+  for (int k = 0; k < 200; ++k) {
+    const Odometry odo{{0.4 * u(rng), 0.3 * u(rng), 0.5 * u(rng)}, 0.1 * u(rng)};
+    map.MoveToNextFoot(odo);
+    map.MoveToNextFoot({odo.X_F0F1.Inverse(), -odo.dz});
+  }
+  for (size_t i = 0; i < before.size(); ++i) {
+    const Obstacle& o = map.obstacles()[i];
+    max_err = std::max({max_err, std::abs(o.pose.x - before[i].pose.x), std::abs(o.pose.y - before[i].pose.y),
+                        std::abs(WrapAngle(o.pose.yaw - before[i].pose.yaw)), std::abs(o.z - before[i].z)});
+    EXPECT_GT(o.sigma_pos, before[i].sigma_pos);  // odometry noise only adds uncertainty
+  }
+  for (size_t i = 0; i < boundary.size(); ++i) max_err = std::max(max_err, (map.boundary()[i] - boundary[i]).norm());
+  EXPECT_LE(max_err, 1e-9);
+  RecordProperty("move_and_back_max_error", std::to_string(max_err));
+}
+
+TEST(LocalMap, MoveIntoNextFootFrame) {
+  LocalMap map;
+  MapObservation a;
+  a.obstacles = {Obs(2.0, 0.5, 0.0, 0.01)};
+  map.Update(a);
+  map.MoveToNextFoot({{0.3, 0.2, kPi / 2}, 0.05});
+  const Obstacle& o = map.obstacles()[0];
+  // The new foot at (0.3, 0.2) facing +y: the obstacle is 0.3 ahead (x) and 1.7 to the right (-y).
+  EXPECT_NEAR(o.pose.x, 0.3, 1e-12);
+  EXPECT_NEAR(o.pose.y, -1.7, 1e-12);
+  EXPECT_NEAR(o.pose.yaw, -kPi / 2, 1e-12);
+  EXPECT_NEAR(o.z, -0.05, 1e-12);
+}
+
+TEST(LocalMap, BadInputThrowsWithAReason) {
+  LocalMap map;
+  MapObservation a;
+  a.obstacles = {Obs(std::nan(""), 0, 0, 0.01)};
+  EXPECT_THROW(map.Update(a), std::invalid_argument);
+  EXPECT_THROW(map.MoveToNextFoot({{0, std::nan(""), 0}, 0}), std::invalid_argument);
+  MapOptions bad;
+  bad.misses_to_remove = 0;
+  EXPECT_NE(bad.Validate().find("misses_to_remove"), std::string::npos);
+  EXPECT_THROW(LocalMap{bad}, std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace guidance

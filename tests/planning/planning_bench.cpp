@@ -1,0 +1,126 @@
+// Benchmarks of the planner (CONTRACT timing targets: bart < 2 ms, johnnie around a box < 20 ms median).
+#include "guidance/map/local_map.h"
+#include "guidance/planning/planner.h"
+#include "guidance/planning/step_checker.h"
+#include "test_robots.h"
+
+#include <benchmark/benchmark.h>
+
+namespace guidance {
+namespace {
+
+using testing::Bart;
+using testing::Box;
+using testing::Johnnie;
+
+PlanRequest BartBarrier() {
+  PlanRequest r;
+  r.stance = Foot::kLeft;
+  r.previous_step_length = 0.32;
+  r.obstacles = {Box(1, ObstacleClass::kStepOver, 0.75, 0.08, 0.0, 0.05, 0.8, 0.02)};
+  r.obstacles[0].sigma_pos = 0.01, r.obstacles[0].sigma_size = 0.005;
+  return r;
+}
+
+PlanRequest JohnnieBox() {
+  PlanRequest r;
+  r.stance = Foot::kLeft;
+  r.previous_step_length = 0.0;
+  r.obstacles = {Box(4, ObstacleClass::kGoAround, 1.5, 0.1, 0.0, 0.4, 0.5, 0.45)};
+  r.obstacles[0].sigma_pos = 0.01, r.obstacles[0].sigma_size = 0.01;
+  r.goal = Eigen::Vector2d(3.0, 0.1);
+  r.area_F = {{-1, -1.5}, {5, -1.5}, {5, 1.5}, {-1, 1.5}};
+  return r;
+}
+
+void BM_BartPlanBeforeBarrier(benchmark::State& state) {
+  const RobotModel bart = Bart();
+  const PlanRequest req = BartBarrier();
+  PlanResult r;
+  for (auto _ : state) {
+    r = PlanSteps(req, bart, {});
+    benchmark::DoNotOptimize(r);
+  }
+  state.counters["nodes"] = static_cast<double>(r.nodes_expanded);
+  state.counters["checks"] = static_cast<double>(r.edges_checked);
+  state.counters["found"] = r.status == PlanResult::Status::kFound;
+}
+BENCHMARK(BM_BartPlanBeforeBarrier)->Unit(benchmark::kMillisecond);
+
+void BM_JohnnieAroundBoxTo3m(benchmark::State& state) {
+  const RobotModel johnnie = Johnnie();
+  const PlanRequest req = JohnnieBox();
+  PlanResult r;
+  for (auto _ : state) {
+    r = PlanSteps(req, johnnie, {});
+    benchmark::DoNotOptimize(r);
+  }
+  state.counters["nodes"] = static_cast<double>(r.nodes_expanded);
+  state.counters["checks"] = static_cast<double>(r.edges_checked);
+  state.counters["steps"] = static_cast<double>(r.steps.size());
+  state.counters["reaches"] = r.reaches_target;
+}
+BENCHMARK(BM_JohnnieAroundBoxTo3m)->Unit(benchmark::kMillisecond);
+
+// One swing-foot check (limits, corridor, Bullet sweep) of a step over a barrier.
+void BM_SwingCheckOverBarrier(benchmark::State& state) {
+  const RobotModel johnnie = Johnnie();
+  std::vector<Obstacle> obs = {Box(3, ObstacleClass::kStepOver, 0.25, 0.1, 0.0, 0.04, 0.8, 0.08)};
+  for (int i = 0; i < state.range(0); ++i)
+    obs.push_back(Box(10 + i, ObstacleClass::kGoAround, 1.0 + 0.7 * i, 1.0, 0.3, 0.4, 0.5, 0.45));
+  const StepChecker checker(obs, {}, johnnie, {});
+  const Foothold from{{-0.2, 0.2, 0.0}, 0.0, -1}, to{{0.45, 0.2, 0.0}, 0.0, -1};
+  SwingResult r;
+  for (auto _ : state) {
+    r = checker.CheckSwing(from, to, 0.05);
+    benchmark::DoNotOptimize(r);
+  }
+  state.counters["ok"] = r.ok;
+  state.SetLabel(std::to_string(obs.size()) + " obstacles");
+}
+BENCHMARK(BM_SwingCheckOverBarrier)->Arg(0)->Arg(9)->Unit(benchmark::kMicrosecond);
+
+void BM_SwingCheckTurning(benchmark::State& state) {
+  const RobotModel johnnie = Johnnie();
+  const std::vector<Obstacle> obs = {Box(4, ObstacleClass::kGoAround, 0.6, 0.4, 0.0, 0.4, 0.5, 0.45)};
+  const StepChecker checker(obs, {}, johnnie, {});
+  const Foothold from{{-0.3, 0.2, 0.0}, 0.0, -1}, to{{0.3, 0.2, 0.44}, 0.0, -1};
+  SwingResult r;
+  for (auto _ : state) {
+    r = checker.CheckSwing(from, to, 0.05);
+    benchmark::DoNotOptimize(r);
+  }
+  state.counters["ok"] = r.ok;
+}
+BENCHMARK(BM_SwingCheckTurning)->Unit(benchmark::kMicrosecond);
+
+void BM_StanceCheck(benchmark::State& state) {
+  const RobotModel johnnie = Johnnie();
+  const std::vector<Obstacle> obs = {testing::Stairs(5, 0.5, 0.0, 1.0, {{0.3, 0.06}, {0.3, 0.06}, {0.6, 0.06}})};
+  const StepChecker checker(obs, {}, johnnie, {});
+  StanceResult r;
+  for (auto _ : state) {
+    r = checker.CheckStance({0.65, 0.1, 0.0});
+    benchmark::DoNotOptimize(r);
+  }
+  state.counters["ok"] = r.ok;
+}
+BENCHMARK(BM_StanceCheck)->Unit(benchmark::kMicrosecond);
+
+void BM_MapMoveToNextFoot(benchmark::State& state) {
+  LocalMap map;
+  MapObservation obs;
+  for (int i = 0; i < 20; ++i) obs.obstacles.push_back(Box(-1, ObstacleClass::kGoAround, 1.0 + i, 0.5 * i, 0.1 * i, 0.3, 0.4, 0.2));
+  map.Update(obs);
+  const Odometry odo{{0.3, 0.02, 0.05}, 0.0};
+  for (auto _ : state) {
+    map.MoveToNextFoot(odo);
+    benchmark::DoNotOptimize(map.obstacles().data());
+  }
+}
+BENCHMARK(BM_MapMoveToNextFoot)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+}  // namespace guidance
+
+BENCHMARK_MAIN();
