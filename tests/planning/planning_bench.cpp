@@ -62,6 +62,23 @@ void BM_JohnnieAroundBoxTo3m(benchmark::State& state) {
 }
 BENCHMARK(BM_JohnnieAroundBoxTo3m)->Unit(benchmark::kMillisecond);
 
+// The anytime search's first pass alone (weight 1.5): what a tight deadline returns.
+void BM_JohnnieAroundBoxTo3mFirstPass(benchmark::State& state) {
+  const RobotModel johnnie = Johnnie();
+  const PlanRequest req = JohnnieBox();
+  PlannerOptions o;
+  o.heuristic_weights = {1.5};
+  PlanResult r;
+  for (auto _ : state) {
+    r = PlanSteps(req, johnnie, o);
+    benchmark::DoNotOptimize(r);
+  }
+  state.counters["nodes"] = static_cast<double>(r.nodes_expanded);
+  state.counters["cost"] = r.cost;
+  state.counters["reaches"] = r.reaches_target;
+}
+BENCHMARK(BM_JohnnieAroundBoxTo3mFirstPass)->Unit(benchmark::kMillisecond);
+
 // One swing-foot check (limits, corridor, Bullet sweep) of a step over a barrier.
 void BM_SwingCheckOverBarrier(benchmark::State& state) {
   const RobotModel johnnie = Johnnie();
