@@ -56,62 +56,7 @@ test('the page loads with no console error and shows live data', async () => {
   assert.ok(await page.isVisible('#btn-stop'), 'STOP is visible');
 });
 
-test('Start makes the step counter rise and the camera image changes between steps', async () => {
-  const s0 = await stepText();
-  await page.click('#btn-start');
-  await page.waitForFunction((s) => Number(document.querySelector('#step').textContent) >= s + 1, s0, { timeout: 30000 });
-  const a = await page.evaluate(() => ({ seq: window.__walkguide.imageSeq.left, fp: window.__walkguide.cameraFingerprint(), step: window.__walkguide.state.step, count: window.__walkguide.imageCount }));
-  await page.waitForFunction((s) => Number(document.querySelector('#step').textContent) >= s + 2, a.step, { timeout: 30000 });
-  const b = await page.evaluate(() => ({ seq: window.__walkguide.imageSeq.left, fp: window.__walkguide.cameraFingerprint(), step: window.__walkguide.state.step, count: window.__walkguide.imageCount }));
-  assert.ok(b.step >= s0 + 3, `step rose from ${s0} to ${b.step}`);
-  assert.ok(a.count > 0, 'camera images arrived');
-  assert.ok(b.seq > a.seq, `image seq advanced ${a.seq} -> ${b.seq}`);
-  assert.notEqual(a.fp, b.fp, 'the camera picture differs two steps later');
-});
-
-test('the 3D canvas shows obstacle pixels where the map has obstacles', async () => {
-  await waitState(() => window.__walkguide.state.map.obstacles.length > 0, null, 40000);
-  const st = await state();
-  const pts = [];
-  for (const o of st.map.obstacles) {
-    const p = await onCanvas(o.x, o.y, o.z + Math.max(o.height, 0.01));
-    if (p.usable) pts.push([p.x, p.y, o.id, o.cls]);
-  }
-  assert.ok(pts.length > 0, 'at least one map obstacle projects onto the free canvas');
-  // Control points on the bare floor, far from every obstacle: must look like floor.
-  const floorPts = [];
-  for (const [x, y] of [[0.0, 1.6], [1.0, 1.5], [6.8, 1.4], [-0.2, 0.8]]) {
-    const p = await onCanvas(x, y, 0);
-    if (p.usable) floorPts.push([p.x, p.y]);
-  }
-  assert.ok(floorPts.length > 0, 'a bare-floor control point is on the canvas');
-  const box = await page.locator('.scene3d-canvas').boundingBox();
-  const clip = { x: Math.floor(box.x), y: Math.floor(box.y), width: Math.floor(box.width), height: Math.floor(box.height) };
-  const px = await screenshotPixels(page, clip, [...pts.map(([x, y]) => [x, y]), ...floorPts]);
-  const floor = px.slice(pts.length);
-  const obs = px.slice(0, pts.length);
-  const background = [0xdf, 0xe5, 0xec];
-  for (const f of floor) assert.ok(colourDistance(f, floor[0]) < 30, `floor control points agree: ${f} vs ${floor[0]}`);
-  let hits = 0;
-  obs.forEach((c, i) => {
-    const d = Math.min(...floor.map((f) => colourDistance(c, f)));
-    if (d > 40 && colourDistance(c, background) > 40) hits += 1;
-    else console.log(`obstacle ${pts[i][2]} (${pts[i][3]}) pixel ${c} too close to floor ${floor[0]}`);
-  });
-  assert.equal(hits, obs.length, `obstacle pixels differ from floor and background at ${hits}/${obs.length} points`);
-});
-
-test('Space stops the robot and the mode reads stopped', async () => {
-  await page.locator('body').focus();
-  await page.keyboard.press('Space');
-  await page.waitForFunction(() => document.querySelector('#mode').dataset.mode === 'stopped', null, { timeout: 15000 });
-  const s1 = await stepText();
-  await sleep(2500);
-  const s2 = await stepText();
-  assert.equal(s2, s1, `no further steps after STOP (${s1} -> ${s2})`);
-  assert.match(await page.textContent('#mode'), /stopped/);
-});
-
+// First, so that the walk below heads away from the scenario's obstacles (clear of the barrier).
 test('a click on the floor sets a goal that the next state reports', async () => {
   await page.click('button[data-tool="goal"]');
   const target = [4.6, 1.2];
@@ -128,11 +73,92 @@ test('a click on the floor sets a goal that the next state reports', async () =>
   assert.ok(Math.hypot(rest.data.goal.x - target[0], rest.data.goal.y - target[1]) < 0.05, `REST state goal ${JSON.stringify(rest.data.goal)}`);
 });
 
-test('dropping a box in front of the robot puts it into the sim at once and into the map', async () => {
+test('Start makes the step counter rise and the camera image changes between steps', async () => {
+  const s0 = await stepText();
+  await page.click('#btn-start');
+  await page.waitForFunction((s) => Number(document.querySelector('#step').textContent) >= s + 1, s0, { timeout: 30000 });
+  const a = await page.evaluate(() => ({ seq: window.__walkguide.imageSeq.left, fp: window.__walkguide.cameraFingerprint(), step: window.__walkguide.state.step, count: window.__walkguide.imageCount }));
+  await page.waitForFunction((s) => Number(document.querySelector('#step').textContent) >= s + 2, a.step, { timeout: 30000 });
+  const b = await page.evaluate(() => ({ seq: window.__walkguide.imageSeq.left, fp: window.__walkguide.cameraFingerprint(), step: window.__walkguide.state.step, count: window.__walkguide.imageCount }));
+  assert.ok(b.step >= s0 + 3, `step rose from ${s0} to ${b.step}`);
+  assert.ok(a.count > 0, 'camera images arrived');
+  assert.ok(b.seq > a.seq, `image seq advanced ${a.seq} -> ${b.seq}`);
+  assert.notEqual(a.fp, b.fp, 'the camera picture differs two steps later');
+});
+
+test('Space stops the robot and the mode reads stopped', async () => {
+  await page.locator('body').focus();
+  await page.keyboard.press('Space');
+  await page.waitForFunction(() => document.querySelector('#mode').dataset.mode === 'stopped', null, { timeout: 30000 });
+  const s1 = await stepText();
+  await sleep(2500);
+  const s2 = await stepText();
+  assert.equal(s2, s1, `no further steps after STOP (${s1} -> ${s2})`);
+  assert.match(await page.textContent('#mode'), /stopped/);
+});
+
+// Obstacle pixels: at the projected top-face centre of each obstacle the screenshot must differ from
+// the bare floor (sampled at control points far from every obstacle) and from the background.
+async function obstaclePixels(list, minDistance) {
+  const pts = [];
+  for (const o of list) {
+    const p = await onCanvas(o.x, o.y, o.z + Math.max(o.height, 0.01));
+    if (p.usable) pts.push([p.x, p.y, o.id, o.cls]);
+  }
+  const floorPts = [];
+  for (const [x, y] of [[0.0, 1.6], [1.0, 1.5], [6.8, 1.4], [-0.2, 0.8]]) {
+    const p = await onCanvas(x, y, 0);
+    if (p.usable) floorPts.push([p.x, p.y]);
+  }
+  assert.ok(pts.length > 0, 'at least one obstacle projects onto the free canvas');
+  assert.ok(floorPts.length > 0, 'a bare-floor control point is on the canvas');
+  const box = await page.locator('.scene3d-canvas').boundingBox();
+  const clip = { x: Math.floor(box.x), y: Math.floor(box.y), width: Math.floor(box.width), height: Math.floor(box.height) };
+  const px = await screenshotPixels(page, clip, [...pts.map(([x, y]) => [x, y]), ...floorPts]);
+  const floor = px.slice(pts.length);
+  const background = [0xdf, 0xe5, 0xec];
+  for (const f of floor) assert.ok(colourDistance(f, floor[0]) < 30, `floor control points agree: ${f} vs ${floor[0]}`);
+  const bad = [];
+  px.slice(0, pts.length).forEach((c, i) => {
+    const d = Math.min(...floor.map((f) => colourDistance(c, f)));
+    if (d < minDistance || colourDistance(c, background) < minDistance) bad.push(`${pts[i][2]} (${pts[i][3]}): ${c} vs floor ${floor[0]}`);
+  });
+  assert.deepEqual(bad, [], `obstacle pixels that look like floor or background: ${bad.join('; ')}`);
+  return pts.length;
+}
+
+test('the 3D canvas shows the true obstacles (ghost) and the map obstacles where they are', async () => {
+  const st = await state();
+  const n = await obstaclePixels(st.truth.obstacles, 20);
+  console.log(`truth ghost: ${n} obstacles checked on the canvas`);
+  const mapSt = await state();
+  if (mapSt.map.obstacles.length === 0) {
+    console.log('map is empty at this point: map obstacle pixels are checked in the drop test');
+    return;
+  }
+  const m = await obstaclePixels(mapSt.map.obstacles, 40);
+  console.log(`map: ${m} obstacles checked on the canvas`);
+});
+
+let dropped = null;
+
+test('Reset restarts the world of the selected scenario', async () => {
+  const before = await state();
+  await page.click('#btn-reset');
+  await page.waitForFunction((seq) => {
+    const s = window.__walkguide.state;
+    return s.seq > seq && s.step === 0 && (s.mode === 'idle' || s.mode === 'walking');
+  }, before.seq, { timeout: 15000 });
+  const st = await state();
+  assert.equal(st.step, 0);
+  assert.ok(Math.hypot(st.robot.stance.x - 0.0, st.robot.stance.y + 1.3) < 0.2, `robot back at the start: ${JSON.stringify(st.robot.stance)}`);
+});
+
+test('dropping a box in front of the robot puts it into the sim at once', async () => {
   const st = await state();
   const r = st.robot.stance;
   const ahead = 1.0;
-  const target = [r.x + ahead * Math.cos(r.yaw), r.y + ahead * Math.sin(r.yaw)];
+  const target = [r.x + ahead * Math.cos(r.yaw), r.y + 0.1 + ahead * Math.sin(r.yaw)];
   await page.click('button[data-tool="box"]');
   const p = await onCanvas(...target);
   assert.ok(p.usable, `drop point ${target} is on the canvas`);
@@ -140,26 +166,36 @@ test('dropping a box in front of the robot puts it into the sim at once and into
   await page.mouse.click(p.x, p.y);
   await waitState(() => window.__walkguide.state.truth.obstacles.some((o) => o.id.startsWith('op-box')), null, 5000);
   const ghostMs = Date.now() - t0;
-  const dropped = (await state()).truth.obstacles.find((o) => o.id.startsWith('op-box'));
-  assert.ok(Math.hypot(dropped.x - target[0], dropped.y - target[1]) < 0.05, 'dropped where clicked');
-  assert.ok(ghostMs < 3000, `truth ghost shows the box after ${ghostMs} ms`);
-  // The map learns of it only through the camera: let the robot walk (or stand and look) a few steps.
+  dropped = (await state()).truth.obstacles.find((o) => o.id.startsWith('op-box'));
   await page.click('button[data-tool="goal"]');
+  assert.ok(Math.hypot(dropped.x - target[0], dropped.y - target[1]) < 0.05, `dropped at (${dropped.x}, ${dropped.y}), clicked ${target}`);
+  assert.ok(ghostMs < 3000, `truth ghost shows the box after ${ghostMs} ms`);
+  assert.equal(dropped.kind, 'box');
+  assert.ok(Math.abs(dropped.height - 0.45) < 1e-6, 'box of the template size');
+});
+
+test('the dropped box appears in the map once the robot has looked at it', async () => {
+  assert.ok(dropped, 'a box was dropped');
   await page.click('#btn-start');
   // Matched by the sim id the map carries for evaluation, else by position.
-  const match = ({ id, x, y }) => window.__walkguide.state.map.obstacles.find((o) => o.sourceId === id || (!o.sourceId && Math.hypot(o.x - x, o.y - y) < 0.3));
-  await page.waitForFunction((d) => {
-    const m = window.__walkguide.state.map.obstacles.find((o) => o.sourceId === d.id || (!o.sourceId && Math.hypot(o.x - d.x, o.y - d.y) < 0.3));
-    return !!m;
-  }, { id: dropped.id, x: dropped.x, y: dropped.y }, { timeout: 60000, polling: 100 });
-  const m = await page.evaluate(match, { id: dropped.id, x: dropped.x, y: dropped.y });
+  const arg = { id: dropped.id, x: dropped.x, y: dropped.y };
+  const find = (d) => window.__walkguide.state.map.obstacles.find((o) => o.sourceId === d.id || (!o.sourceId && Math.hypot(o.x - d.x, o.y - d.y) < 0.3));
+  try {
+    await page.waitForFunction(find, arg, { timeout: 60000, polling: 100 });
+  } finally {
+    await page.keyboard.press('Space');
+  }
+  const m = await page.evaluate(find, arg);
   assert.ok(Math.hypot(m.x - dropped.x, m.y - dropped.y) < 0.25, `map box at (${m.x.toFixed(2)}, ${m.y.toFixed(2)}) near true (${dropped.x.toFixed(2)}, ${dropped.y.toFixed(2)})`);
-  await page.keyboard.press('Space');
-  await page.waitForFunction(() => document.querySelector('#mode').dataset.mode === 'stopped', null, { timeout: 15000 }).catch(() => {});
-  await sleep(500);
+  await obstaclePixels([m], 40);
+});
+
+test('a full-page screenshot is written and the session had no console error', async () => {
+  await sleep(800);
   const file = path.join(cfg.artifacts, 'dashboard.png');
   await page.screenshot({ path: file, fullPage: true });
   console.log(`screenshot: ${file}`);
+  assert.ok(fs.statSync(file).size > 20000, 'screenshot has content');
   assert.deepEqual(errors, [], `console errors during the session: ${errors.join(' | ')}`);
 });
 

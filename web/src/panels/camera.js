@@ -136,7 +136,7 @@ export class CameraPanel {
     const sy = canvas.height / this.intr.height;
     // Free region contour (floor polygon seen from the camera's estimated pose).
     const r = st.robot;
-    if (r && r.camera && st.freeRegion.length > 2) {
+    if (r && r.camera && r.camera.z > 0.05 && st.freeRegion.length > 2) {
       const basis = cameraBasis(r);
       g.save();
       g.strokeStyle = FREE_COLOUR;

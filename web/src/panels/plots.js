@@ -53,20 +53,25 @@ export class PlotsPanel {
 
   init(container) {
     this.container = container;
-    const mk = (title, id) => {
+    this.hints = {};
+    const mk = (title, id, hint) => {
       const box = document.createElement('div');
       box.className = 'plot';
       box.id = id;
       const h = document.createElement('div');
       h.className = 'plot-title';
       h.textContent = title;
-      box.appendChild(h);
+      const e = document.createElement('div');
+      e.className = 'plot-empty';
+      e.textContent = hint;
+      this.hints[id] = e;
+      box.append(h, e);
       container.appendChild(box);
       return box;
     };
     const size = () => ({ width: Math.max(container.clientWidth / 3 - 16, 200), height: Math.max(container.clientHeight - 62, 90) });
-    const axes = (xl, yl) => [
-      { label: xl, size: 34, labelSize: 16, font: '11px sans-serif', labelFont: '11px sans-serif' },
+    const axes = (xl, yl, integerX = false) => [
+      { label: xl, size: 34, labelSize: 16, font: '11px sans-serif', labelFont: '11px sans-serif', ...(integerX ? { incrs: [1, 2, 5, 10, 20, 50, 100, 200, 500, 1000] } : {}) },
       { label: yl, size: 46, labelSize: 16, font: '11px sans-serif', labelFont: '11px sans-serif' },
     ];
     this.charts = [];
@@ -78,23 +83,23 @@ export class PlotsPanel {
       legend: { show: true, live: false },
       cursor: { show: false },
       series: [{}, pointsSeries('step over', CLASS_CSS.step_over), pointsSeries('go around', CLASS_CSS.go_around), pointsSeries('stairs', CLASS_CSS.stairs)],
-    }, [[], [], [], []], mk('Distance estimation error (seed 001 Fig. 6)', 'plot-distance'));
+    }, [[], [], [], []], mk('Distance estimation error (seed 001 Fig. 6)', 'plot-distance', 'no data yet: one point per step once the map holds an obstacle matched to a true one'));
     this.planChart = new uPlot({
       ...s,
       scales: { x: { time: false } },
-      axes: axes('step', 'ms'),
+      axes: axes('step', 'ms', true),
       legend: { show: true, live: false },
       cursor: { show: false },
       series: [{}, { label: 'planning time', stroke: '#f29a1f', width: 1.5, points: { show: true, size: 4 } }],
-    }, [[], []], mk('Planning time per step', 'plot-planning'));
+    }, [[], []], mk('Planning time per step', 'plot-planning', 'no data yet: one point per step once the robot walks'));
     this.footChart = new uPlot({
       ...s,
       scales: { x: { time: false } },
-      axes: axes('step', 'mm'),
+      axes: axes('step', 'mm', true),
       legend: { show: true, live: false },
       cursor: { show: false },
       series: [{}, pointsSeries('every step', '#8a96a3', 4), pointsSeries('last step before obstacle', '#7a2fbf', 9)],
-    }, [[], [], []], mk('Foot positioning error vs. obstacle edge (seed 000 Fig. 8)', 'plot-foot'));
+    }, [[], [], []], mk('Foot positioning error vs. obstacle edge (seed 000 Fig. 8)', 'plot-foot', 'no data yet: one point per landing in front of a mapped obstacle'));
     this.charts = [this.distChart, this.planChart, this.footChart];
     this.resizeObserver = new ResizeObserver(() => {
       const z = size();
@@ -142,6 +147,9 @@ export class PlotsPanel {
     const col = (cls) => d.map((p) => (p.cls === cls ? p.y : null));
     this.distChart.setData([xs, col('step_over'), col('go_around'), col('stairs')]);
     this.planChart.setData([this.plan.map((p) => p.step), this.plan.map((p) => p.ms)]);
+    this.hints['plot-distance'].hidden = this.dist.length > 0;
+    this.hints['plot-planning'].hidden = this.plan.length > 0;
+    this.hints['plot-foot'].hidden = this.foot.length > 0;
     this.footChart.setData([
       this.foot.map((p) => p.step),
       this.foot.map((p) => (p.approach ? null : p.mm)),

@@ -179,7 +179,7 @@ export class Scene3D {
       clsEdge: new THREE.LineBasicMaterial({ color: 0x111111 }),
       unc: Object.fromEntries(Object.entries(CLASS_COLOURS).map(([k, c]) => [k, new THREE.MeshBasicMaterial({ color: c, transparent: true, opacity: 0.18, depthWrite: false })])),
       uncEdge: new THREE.LineBasicMaterial({ color: 0x333333, transparent: true, opacity: 0.45 }),
-      truth: new THREE.MeshBasicMaterial({ color: COLOURS.truth, transparent: true, opacity: 0.12, depthWrite: false }),
+      truth: new THREE.MeshBasicMaterial({ color: COLOURS.truth, transparent: true, opacity: 0.3, depthWrite: false }),
       truthEdge: new THREE.LineBasicMaterial({ color: COLOURS.truth }),
       stance: new THREE.MeshLambertMaterial({ color: COLOURS.stance }),
       swing: new THREE.MeshLambertMaterial({ color: COLOURS.swing, transparent: true, opacity: 0.8 }),
@@ -489,7 +489,7 @@ export class Scene3D {
   // Field of view from the camera centre, yaw = stance yaw + pan, pitched down by tilt; corner rays
   // are cut where they meet the floor (or at 8 m above the horizon).
   updateFov(r) {
-    const show = !!(r && r.camera);
+    const show = !!(r && r.camera && r.camera.z > 0.05); // (0, 0, 0): the guidance has no camera pose yet
     this.fov.visible = this.fovFill.visible = this.gaze.visible = this.camBody.visible = show;
     if (!show) return;
     const c = new THREE.Vector3(r.camera.x, r.camera.y, r.camera.z);
