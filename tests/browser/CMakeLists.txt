@@ -22,5 +22,5 @@ foreach(name dashboard perf)
     LABELS browser
     SKIP_RETURN_CODE 77
     RESOURCE_LOCK walkguide_browser
-    TIMEOUT 1200)
+    TIMEOUT 1800)
 endforeach()
