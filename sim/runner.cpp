@@ -39,7 +39,7 @@ struct Runner::Impl {
   double step_start_t = 0.0;
   StepCommand command;
   bool ended = false;
-  std::string stand_reason;
+  int last_estimate_step = -1;
   std::vector<bool> event_done;
   RunResult result;
   std::vector<double> perception_ms, planning_ms, cycle_ms;
@@ -48,7 +48,6 @@ struct Runner::Impl {
   std::optional<PendingApproach> approach;
   std::shared_ptr<const cv::Mat> left, right;
   unsigned long image_seq = 0, seq = 0;
-  guidance::PlanSummary plan;
 
   // Shared with other threads.
   mutable std::mutex mu;
@@ -73,7 +72,7 @@ struct Runner::Impl {
     result.seed = sc->noise.seed;
     perception_ms.clear(), planning_ms.clear(), cycle_ms.clear();
     approach.reset();
-    plan = {};
+    last_estimate_step = -1;
     wall_start = Clock::now();
     {
       std::lock_guard lock(mu);
@@ -149,7 +148,29 @@ struct Runner::Impl {
     }
   }
 
+  // The true obstacle a believed one (S_F) stands for: the nearest true base within 0.5 m of its centre.
+  const SimObstacle* Match(const guidance::Obstacle& est) const {
+    const Eigen::Isometry3d X_WF = world->StanceFootWorld();
+    const Eigen::Vector2d c_W = X_WF.translation().head<2>() + X_WF.linear().topLeftCorner<2, 2>() * est.pose.p();
+    const SimObstacle* best = nullptr;
+    double best_d = 0.5;
+    for (const auto& o : world->obstacles()) {
+      const double d = DistanceToBase(o, c_W);
+      if (d < best_d) best_d = d, best = &o;
+    }
+    return best;
+  }
+
+  std::string MatchId(int map_id) const {
+    for (const auto& est : source->MapInFoot())
+      if (est.id == map_id)
+        if (const SimObstacle* o = Match(est)) return o->id;
+    return {};
+  }
+
   void RecordEstimates() {
+    if (step == last_estimate_step) return;  // one entry per step, also while standing
+    last_estimate_step = step;
     const auto map = source->MapInFoot();
     const Eigen::Isometry3d X_WF = world->StanceFootWorld();
     const guidance::Pose2 X_FW = guidance::Pose2::From3d(X_WF).Inverse();
@@ -160,25 +181,14 @@ struct Runner::Impl {
       const auto poly = guidance::RectangleCorners(est.pose.p(), est.pose.yaw, est.length, est.width);
       e.distance = guidance::PointInPolygon(poly, {0, 0}) ? 0.0 : guidance::DistanceToBoundary(poly, {0, 0});
       e.size = {est.length, est.width, est.height};
-      // The true obstacle nearest to the estimate's base centre.
-      double best = std::numeric_limits<double>::infinity();
-      for (const auto& o : world->obstacles()) {
-        const Eigen::Vector2d c_F = X_FW.Apply(est.pose.p());
-        (void)c_F;
-        const Eigen::Vector2d c_W = X_WF.translation().head<2>() +
-                                    X_WF.linear().topLeftCorner<2, 2>() * est.pose.p();
-        const double d = DistanceToBase(o, c_W);
-        if (d < best && d < 0.5) {
-          best = d;
-          const auto tru = TrueObstacle(o, *robot);
-          e.obstacle = o.id;
-          e.true_class = guidance::Name(tru.cls);
-          const auto tpoly_W = BaseFootprint(o);
-          guidance::Polygon2 tpoly;
-          for (const auto& p : tpoly_W) tpoly.push_back(X_FW.Apply(p));
-          e.true_distance = guidance::PointInPolygon(tpoly, {0, 0}) ? 0.0 : guidance::DistanceToBoundary(tpoly, {0, 0});
-          e.true_size = {tru.length, tru.width, tru.height};
-        }
+      if (const SimObstacle* o = Match(est)) {
+        const auto tru = TrueObstacle(*o, *robot);
+        e.obstacle = o->id;
+        e.true_class = guidance::Name(tru.cls);
+        guidance::Polygon2 tpoly;
+        for (const auto& p : BaseFootprint(*o)) tpoly.push_back(X_FW.Apply(p));
+        e.true_distance = guidance::PointInPolygon(tpoly, {0, 0}) ? 0.0 : guidance::DistanceToBoundary(tpoly, {0, 0});
+        e.true_size = {tru.length, tru.width, tru.height};
       }
       if (e.obstacle.empty()) e.true_class = "none";
       result.estimates.push_back(e);
@@ -208,8 +218,9 @@ struct Runner::Impl {
       if (command.approach_obstacle >= 0) {
         for (const auto& est : source->MapInFoot())
           if (est.id == command.approach_obstacle)
-            approach = PendingApproach{est.source_id, est.cls == guidance::ObstacleClass::kStairs ? "climb" : "step_over",
-                                       command.approach_gap};
+            if (const SimObstacle* o = Match(est))
+              approach = PendingApproach{o->id, o->kind == SimObstacle::Kind::kStairs ? "climb" : "step_over",
+                                         command.approach_gap};
       }
       world->BeginStep(command);
       standing = false;
@@ -220,7 +231,7 @@ struct Runner::Impl {
       if (command.reason == "reached_goal") return;  // the truth decides after the step; keep standing
       if (mode != Mode::kBlocked) {
         mode = Mode::kBlocked;
-        result.stops.push_back({step, command.reason, "", std::nullopt});
+        result.stops.push_back({step, command.reason, MatchId(command.blocking_obstacle), std::nullopt});
       }
     }
   }

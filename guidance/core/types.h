@@ -76,6 +76,7 @@ struct StepCommand {
   std::string primitive;       // e.g. "fwd_0.30"
   double pan = 0.0, tilt = 0.0;  // rad, head angles to hold during the step
   std::string reason;          // kStand: why (no_feasible_sequence, stopped, reached_goal, ...)
+  int blocking_obstacle = -1;  // kStand: the map obstacle that refused every sequence, -1: none
 };
 
 // Sole height (S_F) of a swing that has travelled `run` metres of its horizontal length `length`,

@@ -195,6 +195,7 @@ StepCommand Guidance::NextStep(Foot stance, CycleTiming* timing) {
       c.reason = "invalid_input";
     } else {
       c.reason = "no_feasible_sequence";
+      c.blocking_obstacle = plan_.refusal.obstacle_id;
     }
     return last_command_ = c;
   }

@@ -1,6 +1,7 @@
 #include "sim/tool/verbs.h"
 
 #include "sim/files/files.h"
+#include "sim/generate.h"
 #include "sim/render/render.h"
 #include "sim/runner.h"
 #include "sim/tool/args.h"
@@ -273,6 +274,34 @@ int Validate(const std::vector<std::string>& in) {
 }  // namespace sim::tool
 
 namespace sim::tool {
-int Analyze(const std::vector<std::string>&) { return Fail("analyze: not available yet"); }
-int Generate(const std::vector<std::string>&) { return Fail("generate: not available yet"); }
+int Generate(const std::vector<std::string>& in) {
+  const Args a = Args::Parse(in, {"--count", "--seed", "--robot", "--out", "--impassable"}, {});
+  if (!a.error.empty()) return Fail(a.error);
+  if (!a.positional.empty()) return Fail("generate: unexpected argument '" + a.positional[0] + "'");
+  const auto count = ParseInt(a.Get("--count", "1"));
+  if (!count || *count < 1 || *count > 100000) return Fail("--count: expected an integer in [1, 100000]");
+  const auto seed = ParseInt(a.Get("--seed", "1"));
+  if (!seed || *seed < 0) return Fail("--seed: expected a non-negative integer");
+  if (!a.Has("--out")) return Fail("generate: --out DIR is required");
+  GeneratorOptions go;
+  if (a.Has("--impassable")) {
+    const auto pct = ParseInt(a.Get("--impassable"));
+    if (!pct || *pct < 0 || *pct > 100) return Fail("--impassable: expected a percentage in [0, 100]");
+    go.impassable_fraction = *pct / 100.0;
+  }
+  const auto robot = LoadRobotModel(a.Get("--robot", "johnnie"));
+  if (!robot) return Fail("--robot: " + robot.error);
+  const fs::path dir = a.Get("--out");
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) return Fail(dir.string() + ": " + ec.message());
+  std::string error;
+  for (long i = 0; i < *count; ++i) {
+    const auto scene = GenerateScene(static_cast<std::uint64_t>(*seed + i), *robot.value, go);
+    const fs::path p = dir / (scene.scenario.name + ".json");
+    if (!WriteText(p.string(), ScenarioToJson(scene.scenario).dump(2) + "\n", &error)) return Fail(error);
+    std::printf("%s %s\n", p.string().c_str(), scene.passable ? "passable" : "impassable");
+  }
+  return 0;
+}
 }  // namespace sim::tool

@@ -1,3 +1,4 @@
 add_subdirectory(files)
 add_subdirectory(render)
 add_subdirectory(world)
+add_subdirectory(tool)

@@ -271,9 +271,12 @@ TEST(Projection, PixelCentresDecideCoverageWithoutSupersampling) {
       }
       std::vector<cv::Point2f> hullf;
       cv::convexHull(uv, hullf);
+      // Only pixels near the silhouette can be anything but floor: check that, then look closely there.
+      const cv::Rect near = (cv::boundingRect(hullf) + cv::Size(4, 4) - cv::Point(2, 2)) & cv::Rect(0, 0, img.cols, img.rows);
+      EXPECT_EQ(cv::countNonZero(img != g.floor_gray), cv::countNonZero(img(near) != g.floor_gray));
       int wrong = 0, inside = 0;
-      for (int y = 0; y < img.rows; ++y)
-        for (int x = 0; x < img.cols; ++x) {
+      for (int y = near.y; y < near.br().y; ++y)
+        for (int x = near.x; x < near.br().x; ++x) {
           const double d = cv::pointPolygonTest(hullf, cv::Point2f(static_cast<float>(x), static_cast<float>(y)), true);
           if (std::abs(d) < 1e-3) continue;  // on the edge itself
           const bool box = img.at<std::uint8_t>(y, x) != g.floor_gray;
@@ -293,8 +296,8 @@ TEST(Projection, PixelCentresDecideCoverageWithoutSupersampling) {
           cv::convexHull(fuv, face);
           const int shade = ShadeGray(SceneLook{}, b.gray, n_W);
           int face_wrong = 0, face_inside = 0;
-          for (int y = 0; y < img.rows; ++y)
-            for (int x = 0; x < img.cols; ++x) {
+          for (int y = near.y; y < near.br().y; ++y)
+            for (int x = near.x; x < near.br().x; ++x) {
               const double d = cv::pointPolygonTest(face, cv::Point2f(static_cast<float>(x), static_cast<float>(y)), true);
               if (d < 1e-3) continue;
               ++face_inside;
