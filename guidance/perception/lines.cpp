@@ -192,7 +192,7 @@ bool TryMerge(const Segment& s, const Segment& t, const LineOptions& o, Segment&
   double t0 = ds.dot(t.a - s.a), t1 = ds.dot(t.b - s.a);
   if (t0 > t1) std::swap(t0, t1);
   const double gap = std::max(t0 - s1, s0 - t1);
-  if (gap > o.merge_gap_px || gap < -2.0) return false;  // overlapping lines are two edges, not one
+  if (gap > o.merge_gap_px) return false;  // overlapping pieces within merge_offset_px are one edge traced twice
   LineMoments m = s.moments;
   m.Add(t.moments);
   double rms = 0;
@@ -231,6 +231,7 @@ std::vector<EdgeContour> ExtractContours(const cv::Mat& gray, const LineOptions&
 
   std::vector<EdgeContour> contours;
   std::vector<cv::Point> fwd, bwd;
+  cv::Point start;
   auto walk = [&](cv::Point p, int dir, std::vector<cv::Point>& out) {
     for (;;) {
       int next = -1;
@@ -249,8 +250,14 @@ std::vector<EdgeContour> ExtractContours(const cv::Mat& gray, const LineOptions&
         }
       }
       if (next < 0) return;
+      const cv::Point prev = p;
       p = {p.x + kDx[next], p.y + kDy[next]};
       edges.at<uchar>(p.y, p.x) = 0;
+      // The other edge pixels around the one just left are redundant (4-connected staircase steps) or
+      // the roots of branches: clearing them keeps the walk from doubling back along the same edge.
+      if (!(prev == start)) {
+        for (int k = 0; k < 8; ++k) edges.at<uchar>(prev.y + kDy[k], prev.x + kDx[k]) = 0;
+      }
       out.push_back(p);
       dir = next;
     }
@@ -260,6 +267,7 @@ std::vector<EdgeContour> ExtractContours(const cv::Mat& gray, const LineOptions&
     for (int x = 1; x < W - 1; ++x) {
       if (!row[x]) continue;
       edges.at<uchar>(y, x) = 0;
+      start = {x, y};
       fwd.clear();
       bwd.clear();
       walk({x, y}, -1, fwd);

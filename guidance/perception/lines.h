@@ -11,8 +11,8 @@
 namespace guidance::perception {
 
 struct LineOptions {
-  double canny_low = 40.0;        // L2 Sobel magnitude (3x3 kernel, x8 gray/px), hysteresis low threshold
-  double canny_high = 100.0;      // hysteresis high threshold
+  double canny_low = 20.0;        // L2 Sobel magnitude (3x3 kernel, x8 gray/px), hysteresis low threshold
+  double canny_high = 50.0;      // hysteresis high threshold
   double split_tolerance_px = 0.9;  // max distance of a contour point from its segment's chord
   int min_points = 8;             // fewer edge points: no segment
   double min_length_px = 8.0;     // shorter segments are dropped

@@ -18,8 +18,10 @@ std::string SceneOptions::Validate() const {
   if (!(free_simplify_m >= 0)) return "free_simplify_m: must be >= 0";
   if (!(boundary_probe_px > 0)) return "boundary_probe_px: must be > 0";
   if (!(g_margin_px >= 0)) return "g_margin_px: must be >= 0";
+  if (!(join_px > 0)) return "join_px: must be > 0";
   if (max_chain_depth < 0) return "max_chain_depth: must be >= 0";
   if (!(vertical_probe_m > 0)) return "vertical_probe_m: must be > 0";
+  if (!(vertical_angle_rad > 0 && vertical_angle_rad < 0.5)) return "vertical_angle_rad: must be in (0, 0.5)";
   if (const std::string e = corners.Validate(); !e.empty()) return "corners." + e;
   return {};
 }
@@ -80,11 +82,16 @@ SceneAnalysis AnalyseScene(const Segments& segments, const CameraIntrinsics& K, 
   const int ncol = (W + o.column_step_px - 1) / o.column_step_px;
   std::vector<double> best_v(ncol, -1e9);
   std::vector<int> best_s(ncol, -1);
+  std::vector<char> is_vertical(n, 0);
   for (int i = 0; i < n; ++i) {
     const Segment& s = S[i];
     if (std::abs(s.b.x() - s.a.x()) < 0.5) continue;
     const Eigen::Vector2d low = s.a.y() > s.b.y() ? s.a : s.b;
     if (!view.OnFloor(low)) continue;  // above the horizon: never the floor's edge
+    // Image verticals (eq. (4)) are the sides of solids standing on the floor: they bound D but are
+    // never floor edges, so they do not enter E.
+    if (SinAngle(s.Dir(), view.ImageDirection(Eigen::Vector3d::UnitZ(), 0.5 * (s.a + s.b))) < std::sin(o.vertical_angle_rad))
+      is_vertical[i] = 1;
     const double u0 = std::min(s.a.x(), s.b.x()), u1 = std::max(s.a.x(), s.b.x());
     for (int c = std::max(0, static_cast<int>(std::ceil(u0 / o.column_step_px)));
          c < ncol && c * o.column_step_px <= u1; ++c) {
@@ -97,7 +104,7 @@ SceneAnalysis AnalyseScene(const Segments& segments, const CameraIntrinsics& K, 
     if (best_s[c] >= 0) ++hits[best_s[c]];
   std::vector<char> in_e(n, 0);
   for (int i = 0; i < n; ++i)
-    if (hits[i] >= o.min_e_columns) in_e[i] = 1, sa.set_e.push_back(i);
+    if (hits[i] >= o.min_e_columns && !is_vertical[i]) in_e[i] = 1, sa.set_e.push_back(i);
 
   // --- Contour B: the lowest E segment per column; exact endpoints where the lowest segment changes.
   // Every lowest segment bounds D, even one too short for E: free space is claimed conservatively.
@@ -256,8 +263,8 @@ SceneAnalysis AnalyseScene(const Segments& segments, const CameraIntrinsics& K, 
         bool joined = false;
         for (int f : frontier) {
           const Segment& s = S[f];
-          if (EndGap(s, t) <= o.coterm_px || PointSegDist(t.a, s) <= o.coterm_px || PointSegDist(t.b, s) <= o.coterm_px ||
-              PointSegDist(s.a, t) <= o.coterm_px || PointSegDist(s.b, t) <= o.coterm_px) {
+          if (EndGap(s, t) <= o.join_px || PointSegDist(t.a, s) <= o.join_px || PointSegDist(t.b, s) <= o.join_px ||
+              PointSegDist(s.a, t) <= o.join_px || PointSegDist(s.b, t) <= o.join_px) {
             joined = true;
             break;
           }

@@ -24,9 +24,11 @@ struct SceneOptions {
   double free_simplify_m = 0.004;  // Douglas-Peucker tolerance of the free-region polygon
   double boundary_max_gray = 70.0; // beyond a walking-area edge lies the black band: mean gray below this
   double boundary_probe_px = 2.5;  // how far beyond the edge the band is sampled
-  double g_margin_px = 4.0;        // tolerance of the "inside G_i" test
+  double g_margin_px = 8.0;        // tolerance of the "inside G_i" test
+  double join_px = 10.0;           // an edge inside G_i joins E_i when it ends this close to a member (corner or T-junction)
   int max_chain_depth = 8;         // length limit of the edge chains grown into E_i (seed 000, 3.B)
   double vertical_probe_m = 0.05;  // height step used to find the image direction of the vertical
+  double vertical_angle_rad = 0.05;  // segments this close to the image vertical (eq. (4)) never enter E
   CornerOptions corners;
   std::string Validate() const;
 };

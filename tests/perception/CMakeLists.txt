@@ -1,1 +1,9 @@
-# (filled in by its component)
+# Perception tests on frames rendered by the sim's renderer (known truth); the library itself never links sim.
+walkguide_test(perception_tests
+  SOURCES test_lines.cpp test_scene.cpp test_classify.cpp test_robustness.cpp test_tracker.cpp
+  LIBS guidance::perception sim::render sim::world)
+
+# Debug tool for a person: renders a scene, runs the perception and writes the debug image.
+add_executable(perception_debug_dump debug_dump.cpp)
+target_link_libraries(perception_debug_dump PRIVATE guidance::perception sim::render sim::world opencv_imgcodecs)
+walkguide_warnings(perception_debug_dump)

@@ -1,0 +1,118 @@
+// Reconstruction and classification of rendered obstacles with known truth.
+#include "guidance/perception/perception.h"
+#include "scenes.h"
+
+#include <gtest/gtest.h>
+
+using namespace perception_test;
+namespace gp = guidance::perception;
+
+namespace {
+gp::Observation See(const sim::SimObstacle& o, double h = 1.7, double tilt = 35, std::uint64_t seed = 21) {
+  auto g = EmptyArea();
+  Add(g, o);
+  return gp::Perceive(Render(g, CameraPose(h, tilt), seed), h > 1.2 ? Johnnie() : Bart(), gp::PerceptionOptions{});
+}
+}  // namespace
+
+class BoxYaw : public ::testing::TestWithParam<double> {};
+
+TEST_P(BoxYaw, ReconstructsPoseAndSize) {
+  const double yaw = GetParam();
+  const auto truth = Box(2.0, 0.1, yaw, 0.4, 0.5, 0.45);
+  const gp::Observation obs = See(truth);
+  ASSERT_TRUE(obs.flags.Trusted());
+  ASSERT_EQ(obs.obstacles.size(), 1u);
+  const auto& o = obs.obstacles[0];
+  EXPECT_EQ(o.cls, guidance::ObstacleClass::kGoAround);
+  EXPECT_LT(FootprintError(o, truth.x, truth.y, truth.yaw, truth.length, truth.width), 0.015);
+  EXPECT_NEAR(o.height, 0.45, 0.01);
+  EXPECT_TRUE(o.fully_visible);
+  EXPECT_TRUE(obs.models[0].rectangular);
+}
+INSTANTIATE_TEST_SUITE_P(Yaw, BoxYaw, ::testing::Values(0.0, 30.0, 60.0));
+
+TEST(Classify, BarrierIsSteppedOver) {
+  const auto truth = Box(1.6, 0.0, 0, 0.04, 0.80, 0.08, 60);
+  const gp::Observation obs = See(truth, 1.7, 40);
+  ASSERT_EQ(obs.obstacles.size(), 1u);
+  const auto& o = obs.obstacles[0];
+  EXPECT_EQ(o.cls, guidance::ObstacleClass::kStepOver);
+  EXPECT_NEAR(o.length, 0.04, 0.01);
+  EXPECT_NEAR(o.width, 0.80, 0.01);
+  EXPECT_NEAR(o.height, 0.08, 0.01);
+  EXPECT_NEAR(gp::BaseDistance(o), 1.58, 0.01);
+}
+
+TEST(Classify, StaircaseOfThreeSteps) {
+  const auto truth = Stairs(1.8, 0.0, 0, 1.0, {{0.3, 0.06}, {0.3, 0.06}, {0.6, 0.06}});
+  const gp::Observation obs = See(truth);
+  ASSERT_EQ(obs.obstacles.size(), 1u);
+  const auto& o = obs.obstacles[0];
+  EXPECT_EQ(o.cls, guidance::ObstacleClass::kStairs);
+  ASSERT_EQ(o.steps.size(), 3u);
+  const double depth[3] = {0.3, 0.3, 0.6};
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_NEAR(o.steps[i].depth, depth[i], 0.01) << i;
+    EXPECT_NEAR(o.steps[i].rise, 0.06, 0.01) << i;
+  }
+  EXPECT_NEAR(gp::BaseDistance(o), 1.8, 0.01);
+  EXPECT_NEAR(o.width, 1.0, 0.01);
+  EXPECT_NEAR(std::abs(guidance::WrapAngle(o.pose.yaw)), 0.0, 0.02);  // climbs along +x
+}
+
+TEST(Classify, StairsTooHighForBartAreGoAround) {
+  const gp::Observation obs = See(Stairs(1.5, 0.0, 0, 1.0, {{0.3, 0.06}, {0.3, 0.06}, {0.6, 0.06}}), 1.0, 30);
+  ASSERT_EQ(obs.obstacles.size(), 1u);
+  EXPECT_EQ(obs.obstacles[0].cls, guidance::ObstacleClass::kGoAround);  // bart's max_rise is 0
+}
+
+TEST(Classify, CylinderIsGoAround) {
+  const auto truth = Cylinder(2.0, 0.2, 0.2, 0.5);
+  const gp::Observation obs = See(truth);
+  ASSERT_EQ(obs.obstacles.size(), 1u);
+  const auto& o = obs.obstacles[0];
+  EXPECT_EQ(o.cls, guidance::ObstacleClass::kGoAround);
+  EXPECT_FALSE(obs.models[0].rectangular);
+  EXPECT_NEAR(o.pose.x, 2.0, 0.02);
+  EXPECT_NEAR(o.pose.y, 0.2, 0.02);
+  EXPECT_NEAR(o.length, 0.4, 0.03);
+}
+
+TEST(Classify, BartSeesTheBox) {
+  const auto truth = Box(1.5, 0.0, 10, 0.4, 0.5, 0.45);
+  const gp::Observation obs = See(truth, 1.0, 30);
+  ASSERT_EQ(obs.obstacles.size(), 1u);
+  EXPECT_LT(FootprintError(obs.obstacles[0], truth.x, truth.y, truth.yaw, truth.length, truth.width), 0.015);
+  EXPECT_NEAR(obs.obstacles[0].height, 0.45, 0.01);
+}
+
+TEST(Stereo, ScaleOfEquation4IsOneForATruePose) {
+  const gp::Observation obs = See(Box(2.0, 0.1, 30, 0.4, 0.5, 0.45));
+  ASSERT_EQ(obs.stereo.size(), 1u);
+  ASSERT_TRUE(obs.stereo[0].valid);
+  EXPECT_GE(obs.stereo[0].points.size(), 4u);
+  EXPECT_NEAR(obs.stereo[0].s0, 1.0, 0.01);
+}
+
+TEST(Stereo, CorrectsAWrongCameraHeight) {
+  // The measured pose says 1.65 m, the camera really is at 1.70 m: the floor back-projection is off
+  // by 3 %, stereo alone (kOnly) brings the distance back.
+  auto g = EmptyArea();
+  const auto truth = Box(2.0, 0.1, 30, 0.4, 0.5, 0.45);
+  Add(g, truth);
+  const auto X = CameraPose(1.7, 35);
+  Eigen::Isometry3d wrong = X;
+  wrong.translation().z() = 1.65;
+  const guidance::Frame f = Render(g, X, 4, 2.0, 0.7, &wrong);
+  gp::PerceptionOptions single, stereo;
+  single.stereo_use = gp::StereoUse::kOff;
+  stereo.stereo_use = gp::StereoUse::kOnly;
+  const auto a = gp::Perceive(f, Johnnie(), single), b = gp::Perceive(f, Johnnie(), stereo);
+  ASSERT_EQ(a.obstacles.size(), 1u);
+  ASSERT_EQ(b.obstacles.size(), 1u);
+  const double true_d = 1.7147;  // near corner of the turned box from the origin
+  const double ea = std::abs(gp::BaseDistance(a.obstacles[0]) - true_d), eb = std::abs(gp::BaseDistance(b.obstacles[0]) - true_d);
+  EXPECT_GT(ea, 0.03);
+  EXPECT_LT(eb, 0.02);
+}
