@@ -56,6 +56,7 @@ int RunDaemon(const ServerOptions& options) {
   Metrics metrics;
   Context context(options, [&runner] { return View{runner.Latest(), runner.CurrentScenario(), runner.CurrentRobot()}; },
                   &metrics);
+  context.SetBaseScenario(runner.CurrentScenario());
   const auto hello = [&runner, &options] {
     const auto s = runner.Latest();
     return HelloJson(s.get(), *runner.CurrentScenario(), *runner.CurrentRobot(), options.default_images).dump();

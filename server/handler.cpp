@@ -103,8 +103,9 @@ std::optional<Response> CheckEmptyObject(const json& j, const char* what) {
 Response ResetWorld(const json& j, const View& view, Context& ctx) {
   sim::Scenario scenario;
   if (j.is_null()) {
-    if (!view.scenario) return Error(503, "unavailable", "no scenario loaded yet");
-    scenario = *view.scenario;
+    const auto base = ctx.BaseScenario();
+    if (!base && !view.scenario) return Error(503, "unavailable", "no scenario loaded yet");
+    scenario = base ? *base : *view.scenario;
   } else if (!j.is_object()) {
     return Error(400, "bad_request", "reset: expected an object {\"scenario\": NAME} or a walk-scenario/1 object");
   } else if (j.contains("schema")) {
@@ -129,6 +130,7 @@ Response ResetWorld(const json& j, const View& view, Context& ctx) {
   auto robot = sim::LoadRobotModel(scenario.robot_model);
   if (!robot) return Error(422, "unprocessable", "robot.model: unknown robot '" + scenario.robot_model + "'");
   Response r = Accepted("reset", {{"scenario", scenario.name}});
+  ctx.SetBaseScenario(std::make_shared<const sim::Scenario>(scenario));
   r.commands.push_back(sim::Reset{std::move(scenario), std::move(*robot.value)});
   ctx.NoteReset();
   return r;
@@ -416,6 +418,16 @@ void Context::NoteReset() {
   pending_added_.clear();
   pending_removed_.clear();
   pending_reset_ = true;
+}
+
+void Context::SetBaseScenario(std::shared_ptr<const sim::Scenario> s) {
+  std::lock_guard lock(mutex_);
+  base_scenario_ = std::move(s);
+}
+
+std::shared_ptr<const sim::Scenario> Context::BaseScenario() {
+  std::lock_guard lock(mutex_);
+  return base_scenario_;
 }
 
 std::string Context::StateText(const std::shared_ptr<const guidance::Snapshot>& s) {

@@ -92,6 +92,11 @@ class Context {
   void NoteRemoved(const std::string& id);
   void NoteReset();
 
+  // The scenario an empty POST /reset restarts: the one loaded at start or by the last reset (goals
+  // set since then are not part of it). Falls back to the runner's current scenario.
+  void SetBaseScenario(std::shared_ptr<const sim::Scenario> s);
+  std::shared_ptr<const sim::Scenario> BaseScenario();
+
   // The state JSON of the latest snapshot, serialised once per snapshot.
   std::string StateText(const std::shared_ptr<const guidance::Snapshot>& s);
   // The shipped scenarios' summary (read from disk once).
@@ -110,6 +115,7 @@ class Context {
   std::shared_ptr<const guidance::Snapshot> cached_snapshot_;
   std::string cached_state_;
   std::string scenarios_text_;
+  std::shared_ptr<const sim::Scenario> base_scenario_;
 };
 
 Response HandleRequest(const Request& request, Context& context);
