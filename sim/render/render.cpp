@@ -395,6 +395,72 @@ void RenderChecked(const SceneGeometry& scene, const guidance::CameraIntrinsics&
   Downsample(t.color, s, out);
 }
 
+// Standard normal quantiles at the midpoints of 2^16 equal-probability bins: drawing a uniform
+// 16-bit index gives a Gaussian sample (tails cut at 4.3 sigma), four per 64-bit random number.
+// Several times faster than cv::RNG's Gaussian, and fully determined by the seed.
+constexpr int kNoiseBits = 16;
+
+double NormalQuantile(double p) {
+  // Acklam's rational approximation, then one Halley step on erfc: about 1e-15 relative.
+  static constexpr double a[] = {-3.969683028665376e+01, 2.209460984245205e+02, -2.759285104469687e+02,
+                                 1.383577518672690e+02, -3.066479806614716e+01, 2.506628277459239e+00};
+  static constexpr double b[] = {-5.447609879822406e+01, 1.615858368580409e+02, -1.556989798598866e+02,
+                                 6.680131188771972e+01, -1.328068155288572e+01};
+  static constexpr double c[] = {-7.784894002430293e-03, -3.223964580411365e-01, -2.400758277161838e+00,
+                                 -2.549732539343734e+00, 4.374664141464968e+00, 2.938163982698783e+00};
+  static constexpr double d[] = {7.784695709041462e-03, 3.224671290700398e-01, 2.445134137142996e+00,
+                                 3.754408661907416e+00};
+  double x;
+  if (p < 0.02425) {
+    const double q = std::sqrt(-2 * std::log(p));
+    x = (((((c[0] * q + c[1]) * q + c[2]) * q + c[3]) * q + c[4]) * q + c[5]) / ((((d[0] * q + d[1]) * q + d[2]) * q + d[3]) * q + 1);
+  } else if (p > 1 - 0.02425) {
+    const double q = std::sqrt(-2 * std::log(1 - p));
+    x = -(((((c[0] * q + c[1]) * q + c[2]) * q + c[3]) * q + c[4]) * q + c[5]) / ((((d[0] * q + d[1]) * q + d[2]) * q + d[3]) * q + 1);
+  } else {
+    const double q = p - 0.5, r = q * q;
+    x = (((((a[0] * r + a[1]) * r + a[2]) * r + a[3]) * r + a[4]) * r + a[5]) * q /
+        (((((b[0] * r + b[1]) * r + b[2]) * r + b[3]) * r + b[4]) * r + 1);
+  }
+  const double e = 0.5 * std::erfc(-x / std::sqrt(2.0)) - p;
+  const double u = e * std::sqrt(2 * guidance::kPi) * std::exp(x * x / 2);
+  return x - u / (1 + x * u / 2);
+}
+
+const std::vector<double>& NormalTable() {
+  static const std::vector<double> table = [] {
+    std::vector<double> t(std::size_t{1} << kNoiseBits);
+    for (std::size_t i = 0; i < t.size(); ++i) t[i] = NormalQuantile((i + 0.5) / static_cast<double>(t.size()));
+    return t;
+  }();
+  return table;
+}
+
+// Adds rounded Gaussian noise of `sigma` gray levels, saturating at 0 and 255.
+void AddGaussianNoise(cv::Mat& img, double sigma, std::uint64_t seed) {
+  static thread_local std::vector<std::int16_t> steps;  // sigma * quantile, rounded
+  static thread_local double steps_sigma = -1.0;
+  if (steps_sigma != sigma) {
+    const auto& q = NormalTable();
+    steps.resize(q.size());
+    for (std::size_t i = 0; i < q.size(); ++i)
+      steps[i] = static_cast<std::int16_t>(std::clamp(std::lround(sigma * q[i]), -512L, 512L));
+    steps_sigma = sigma;
+  }
+  std::uint64_t state = seed;
+  const std::int16_t* step = steps.data();
+  for (int y = 0; y < img.rows; ++y) {
+    std::uint8_t* p = img.ptr<std::uint8_t>(y);
+    for (int x = 0; x < img.cols; x += 4) {
+      std::uint64_t r = MixSeed(state++);
+      for (int k = 0; k < 4 && x + k < img.cols; ++k, r >>= kNoiseBits) {
+        const int v = p[x + k] + step[r & 0xffff];
+        p[x + k] = static_cast<std::uint8_t>(std::clamp(v, 0, 255));
+      }
+    }
+  }
+}
+
 // Blur, then sensor noise (seed 000 section 5: blur from vibration; the camera adds noise after
 // the optics). `out` is a fresh image for the caller.
 void Degrade(const cv::Mat& img, const RenderOptions& o, std::uint64_t stream_seed, cv::Mat& out) {
@@ -404,15 +470,7 @@ void Degrade(const cv::Mat& img, const RenderOptions& o, std::uint64_t stream_se
   } else {
     img.copyTo(out);
   }
-  if (o.image_sigma > 0.0) {
-    static thread_local cv::Mat noise, wide;
-    noise.create(out.size(), CV_16SC1);
-    cv::RNG rng(stream_seed);
-    rng.fill(noise, cv::RNG::NORMAL, 0.0, o.image_sigma);
-    out.convertTo(wide, CV_16SC1);
-    wide += noise;
-    wide.convertTo(out, CV_8UC1);  // saturates at 0 and 255
-  }
+  if (o.image_sigma > 0.0) AddGaussianNoise(out, o.image_sigma, stream_seed);
 }
 
 }  // namespace
