@@ -23,6 +23,7 @@ class NominalWalker final : public guidance::StepSource {
   guidance::Foot stance_ = guidance::Foot::kRight;
   guidance::StepCommand last_;
   guidance::Pose2 last_target_W_;  // where the last step was meant to land
+  guidance::Pose2 swing_F_;        // the other foot, in the stance foot frame
 };
 
 }  // namespace sim

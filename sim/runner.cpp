@@ -47,6 +47,7 @@ struct Runner::Impl {
   struct PendingApproach { std::string obstacle; std::string action; double planned_gap; };
   std::optional<PendingApproach> approach;
   std::shared_ptr<const cv::Mat> left, right;
+  Eigen::Isometry3d image_X_FC = Eigen::Isometry3d::Identity();
   unsigned long image_seq = 0, seq = 0;
 
   // Shared with other threads.
@@ -228,7 +229,12 @@ struct Runner::Impl {
     } else {
       standing = true;
       boundary_t = t + StepDuration();
-      if (command.reason == "reached_goal") return;  // the truth decides after the step; keep standing
+      if (command.reason == "reached_goal") {
+        // The guidance believes it has arrived; the truth decides (else it stands until the limits).
+        if ((world->Centre() - Eigen::Vector2d(scenario->goal_x, scenario->goal_y)).norm() <= scenario->goal_tolerance)
+          End("reached_goal");
+        return;
+      }
       if (mode != Mode::kBlocked) {
         mode = Mode::kBlocked;
         result.stops.push_back({step, command.reason, MatchId(command.blocking_obstacle), std::nullopt});
@@ -291,6 +297,7 @@ struct Runner::Impl {
     ro.blur_sigma = scenario->noise.blur_sigma;
     ro.extra_blur = steady ? 0.0 : 0.8;
     const auto images = RenderStereo(world->geometry(), world->Camera(), cams.X_WC, ro, world->NextImageSeed());
+    if (images.empty()) return;  // a camera pose the renderer refuses gives no frame
     if (for_guidance) {
       guidance::Frame f;
       f.t = t, f.step = step, f.phase = phase, f.steady = steady;
@@ -303,6 +310,7 @@ struct Runner::Impl {
     if (for_display) {
       left = std::make_shared<const cv::Mat>(images.left);
       right = std::make_shared<const cv::Mat>(images.right);
+      image_X_FC = cams.X_FC;
       ++image_seq;
     }
     cycle_ms.push_back(MsSince(t0));
@@ -341,7 +349,8 @@ struct Runner::Impl {
       s->robot.pan = r.pan, s->robot.tilt = r.tilt;
       s->truth = std::move(truth);
     }
-    s->left = left, s->right = right, s->image_seq = image_seq;
+    s->left = left, s->right = right, s->image_seq = image_seq, s->image_X_FC = image_X_FC;
+    if (world) s->camera = world->Camera();
     RunResult snapshot_result = result;
     Finalise(snapshot_result);
     std::lock_guard lock(mu);

@@ -100,6 +100,9 @@ struct Snapshot {
   // Latest images (grayscale), shared, never copied per client.
   std::shared_ptr<const cv::Mat> left, right;
   unsigned long image_seq = 0;
+  // The measured left camera pose in the stance foot frame when the latest images were taken.
+  Eigen::Isometry3d image_X_FC = Eigen::Isometry3d::Identity();
+  StereoCamera camera;
 };
 
 }  // namespace guidance

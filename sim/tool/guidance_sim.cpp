@@ -3,6 +3,8 @@
 #include "sim/runner.h"
 #include "sim/tool/verbs.h"
 
+#include <opencv2/core.hpp>
+
 #include <cstdio>
 #include <cstring>
 #include <string>
@@ -19,6 +21,7 @@ int Usage(const char* why) {
                "  guidance-sim render SCENARIO.json [--step K] [--seed N] [--out DIR]\n"
                "  guidance-sim analyze --camera CAMERA.json --left L.png [--right R.png] [--robot MODEL] [--out OBJECTS.json] [--debug DIR]\n"
                "  guidance-sim generate --count N [--seed S] [--robot MODEL] --out DIR\n"
+               "  guidance-sim figures RESULTS.jsonl... [--out DIR]\n"
                "  guidance-sim validate FILE.json...\n");
   return 2;
 }
@@ -26,6 +29,8 @@ int Usage(const char* why) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // One run is one thread (batch runs several with --jobs); OpenCV's own pool would oversubscribe.
+  cv::setNumThreads(1);
   if (argc < 2) return Usage(nullptr);
   const std::string verb = argv[1];
   std::vector<std::string> args(argv + 2, argv + argc);
@@ -35,6 +40,7 @@ int main(int argc, char** argv) {
   if (verb == "render") return sim::tool::Render(args);
   if (verb == "analyze") return sim::tool::Analyze(args);
   if (verb == "generate") return sim::tool::Generate(args);
+  if (verb == "figures") return sim::tool::Figures(args);
   if (verb == "validate") return sim::tool::Validate(args);
   return Usage(("unknown verb '" + verb + "'").c_str());
 }

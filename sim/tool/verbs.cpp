@@ -253,6 +253,14 @@ int Render(const std::vector<std::string>& in) {
     if (!cv::imwrite(p.string(), *img)) return Fail(p.string() + ": cannot write");
     std::printf("%s\n", p.string().c_str());
   }
+  // The camera file for `guidance-sim analyze` on these images: the measured pose, as a robot knows it.
+  CameraFile cam;
+  cam.name = run->scenario.name + " step " + std::to_string(step);
+  cam.camera = shot->camera;
+  cam.X_FC = shot->image_X_FC;
+  const fs::path cp = out / (stem + "_camera.json");
+  if (!WriteText(cp.string(), CameraToJson(cam).dump(2) + "\n", &error)) return Fail(error);
+  std::printf("%s\n", cp.string().c_str());
   return 0;
 }
 

@@ -11,6 +11,7 @@ int Batch(const std::vector<std::string>& args);
 int Render(const std::vector<std::string>& args);
 int Analyze(const std::vector<std::string>& args);
 int Generate(const std::vector<std::string>& args);
+int Figures(const std::vector<std::string>& args);
 int Validate(const std::vector<std::string>& args);
 
 // Prints "guidance-sim: msg" to stderr and returns 2.
