@@ -7,3 +7,10 @@ walkguide_test(perception_tests
 add_executable(perception_debug_dump debug_dump.cpp)
 target_link_libraries(perception_debug_dump PRIVATE guidance::perception sim::render sim::world opencv_imgcodecs)
 walkguide_warnings(perception_debug_dump)
+
+# Speed and accuracy, with OpenCV's LSD and ximgproc's FastLineDetector as baselines (benchmark only:
+# the product library does not link them).
+find_package(OpenCV REQUIRED COMPONENTS core imgproc ximgproc)
+walkguide_bench(perception_bench
+  SOURCES bench_perception.cpp
+  LIBS guidance::perception sim::render sim::world opencv_ximgproc)

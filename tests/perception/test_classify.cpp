@@ -25,7 +25,8 @@ TEST_P(BoxYaw, ReconstructsPoseAndSize) {
   ASSERT_EQ(obs.obstacles.size(), 1u);
   const auto& o = obs.obstacles[0];
   EXPECT_EQ(o.cls, guidance::ObstacleClass::kGoAround);
-  EXPECT_LT(FootprintError(o, truth.x, truth.y, truth.yaw, truth.length, truth.width), 0.015);
+  EXPECT_LT(FootprintError(o, truth.x, truth.y, truth.yaw, truth.length, truth.width), 0.015)
+      << o.pose.x << " " << o.pose.y << " " << o.pose.yaw << " " << o.length << " x " << o.width;
   EXPECT_NEAR(o.height, 0.45, 0.01);
   EXPECT_TRUE(o.fully_visible);
   EXPECT_TRUE(obs.models[0].rectangular);

@@ -21,18 +21,23 @@ TEST(Lines, EndpointsOnProjectedTrueEdges) {
     int n = 0;
     for (const auto& s : segs) {
       if (s.Length() < 20) continue;
+      // The true edge the segment lies along: the closest one in direction and offset.
+      double da = 1e9, db = 1e9;
       for (const auto& e : BoxEdges(g)) {
         const auto a = view.ProjectF(e[0]), b = view.ProjectF(e[1]);
         if (!a || !b) continue;
         const Eigen::Vector2d d = (*b - *a).normalized(), nrm(-d.y(), d.x());
-        const double da = std::abs(nrm.dot(s.a - *a)), db = std::abs(nrm.dot(s.b - *a));
-        if (da > 3 || db > 3 || gp::SinAngle(d, s.Dir()) > 0.05) continue;
+        const double ea = std::abs(nrm.dot(s.a - *a)), eb = std::abs(nrm.dot(s.b - *a));
+        if (gp::SinAngle(d, s.Dir()) > 0.05 || std::max(ea, eb) >= std::max(da, db)) continue;
+        da = ea, db = eb;
+      }
+      {
+        if (da > 3 || db > 3) continue;
         ++matched;
-        EXPECT_LT(da, 1.0) << "yaw " << yaw;
+        EXPECT_LT(da, 1.0) << "yaw " << yaw << " seg " << s.a.transpose() << " / " << s.b.transpose();
         EXPECT_LT(db, 1.0) << "yaw " << yaw;
         sum += da + db;
         n += 2;
-        break;
       }
     }
     EXPECT_GE(matched, 6) << "yaw " << yaw;

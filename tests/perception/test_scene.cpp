@@ -27,7 +27,7 @@ TEST(Scene, FreeRegionStopsAtTheBoxBase) {
   // The vertices along the near edge lie on the true edge within 2 cm.
   int on_edge = 0;
   for (const auto& p : obs.free_region)
-    if (std::abs(p.y()) < 0.24 && p.x() > 1.5 && p.x() < 2.1) {
+    if (std::abs(p.y()) <= 0.26 && p.x() > 1.5 && p.x() < 2.1) {
       EXPECT_NEAR(p.x(), 1.8, 0.02);
       ++on_edge;
     }

@@ -1,0 +1,267 @@
+// Speed (Google Benchmark, one core) and accuracy of the perception on rendered 640x480 frames, with
+// OpenCV's LSD and ximgproc's FastLineDetector as baselines on the same frames. The accuracy tables
+// are printed before the timings.
+#include "guidance/perception/perception.h"
+#include "guidance/perception/tracker.h"
+#include "guidance/perception/view.h"
+#include "scenes.h"
+
+#include <benchmark/benchmark.h>
+#include <opencv2/core/utility.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/ximgproc/fast_line_detector.hpp>
+
+#include <algorithm>
+#include <cstdio>
+#include <random>
+
+using namespace perception_test;
+namespace gp = guidance::perception;
+
+namespace {
+
+struct Scene {
+  sim::SceneGeometry g;
+  Eigen::Isometry3d X;
+  guidance::Frame f;
+};
+
+const Scene& Frame0() {
+  static const Scene s = [] {
+    Scene r;
+    r.g = EmptyArea();
+    Add(r.g, Box(2.0, 0.1, 30, 0.4, 0.5, 0.45));
+    r.X = CameraPose(1.7, 35);
+    r.f = Render(r.g, r.X, 17);
+    return r;
+  }();
+  return s;
+}
+
+struct Seg {
+  Eigen::Vector2d a, b;
+};
+
+// Mean distance of segment endpoints from the projected true box edges they lie along.
+struct EndpointStats {
+  double mean = 0, p95 = 0;
+  int matched = 0;
+};
+EndpointStats Endpoints(const std::vector<Seg>& segs, const Scene& s) {
+  const gp::View view(s.f.camera.intrinsics, s.X);
+  std::vector<double> d;
+  int matched = 0;
+  for (const auto& sg : segs) {
+    if ((sg.b - sg.a).norm() < 20) continue;
+    const Eigen::Vector2d sd = (sg.b - sg.a).normalized();
+    for (const auto& e : BoxEdges(s.g)) {
+      const auto a = view.ProjectF(e[0]), b = view.ProjectF(e[1]);
+      if (!a || !b) continue;
+      const Eigen::Vector2d dd = (*b - *a).normalized(), n(-dd.y(), dd.x());
+      const double da = std::abs(n.dot(sg.a - *a)), db = std::abs(n.dot(sg.b - *a));
+      if (da > 3 || db > 3 || gp::SinAngle(dd, sd) > 0.05) continue;
+      d.push_back(da);
+      d.push_back(db);
+      ++matched;
+      break;
+    }
+  }
+  EndpointStats st;
+  st.matched = matched;
+  if (d.empty()) return st;
+  for (double v : d) st.mean += v / d.size();
+  std::sort(d.begin(), d.end());
+  st.p95 = d[static_cast<size_t>(0.95 * (d.size() - 1))];
+  return st;
+}
+
+std::vector<Seg> Ours(const cv::Mat& img) {
+  std::vector<Seg> r;
+  for (const auto& s : gp::ExtractLines(img, gp::LineOptions{})) r.push_back({s.a, s.b});
+  return r;
+}
+std::vector<Seg> Lsd(const cv::Mat& img) {
+  static cv::Ptr<cv::LineSegmentDetector> lsd = cv::createLineSegmentDetector(cv::LSD_REFINE_STD);
+  std::vector<cv::Vec4f> lines;
+  lsd->detect(img, lines);
+  std::vector<Seg> r;
+  // LSD gives pixel-corner coordinates offset by half a pixel relative to pixel centres? It uses
+  // centres already; taken as they come.
+  for (const auto& l : lines) r.push_back({{l[0], l[1]}, {l[2], l[3]}});
+  return r;
+}
+std::vector<Seg> Fld(const cv::Mat& img) {
+  static cv::Ptr<cv::ximgproc::FastLineDetector> fld = cv::ximgproc::createFastLineDetector();
+  std::vector<cv::Vec4f> lines;
+  fld->detect(img, lines);
+  std::vector<Seg> r;
+  for (const auto& l : lines) r.push_back({{l[0], l[1]}, {l[2], l[3]}});
+  return r;
+}
+
+// Corner error: the refined corners (ours) against the projected true box corners.
+double MedianCornerError(const Scene& s) {
+  const gp::Observation obs = gp::Perceive(s.f, Johnnie(), gp::PerceptionOptions{});
+  const gp::View view(s.f.camera.intrinsics, s.X);
+  std::vector<double> err;
+  for (const auto& c : obs.scene.corners) {
+    double best = 1e9;
+    for (const auto& e : BoxEdges(s.g))
+      for (const auto& p : e)
+        if (const auto m = view.ProjectF(p)) best = std::min(best, (*m - c.p).norm());
+    if (best < 3) err.push_back(best);
+  }
+  if (err.empty()) return -1;
+  std::sort(err.begin(), err.end());
+  return err[err.size() / 2];
+}
+
+void PrintEndpointTable() {
+  const Scene& s = Frame0();
+  std::printf("\nEndpoint error against the projected true edges (box at yaw 30, 2 m, default noise):\n");
+  std::printf("%-22s %8s %10s %10s\n", "detector", "matched", "mean px", "p95 px");
+  const std::pair<const char*, std::vector<Seg>> rows[] = {
+      {"ours (split-merge)", Ours(s.f.left)}, {"cv::LSD", Lsd(s.f.left)}, {"ximgproc::FLD", Fld(s.f.left)}};
+  for (const auto& [name, segs] : rows) {
+    const EndpointStats st = Endpoints(segs, s);
+    std::printf("%-22s %8d %10.3f %10.3f\n", name, st.matched, st.mean, st.p95);
+  }
+  std::printf("ours: median corner error %.3f px\n", MedianCornerError(s));
+}
+
+// Random obstacles (boxes, barriers), each seen in 6 steady frames with a slightly wrong measured
+// pose (0.05 deg per axis, as the sim's steady phase), analysed and tracked.
+void PrintAccuracyTable(int trials) {
+  std::mt19937 rng(42);
+  std::uniform_real_distribution<double> U(0, 1);
+  struct Band {
+    const char* name;
+    double lo, hi;
+    std::vector<double> dist_err, size_err;
+    int cls_ok = 0, cls_n = 0, missed = 0;
+  } bands[] = {{"< 2 m", 0.0, 2.0, {}, {}}, {"2-3 m", 2.0, 3.0, {}, {}}, {"3-4 m", 3.0, 4.0, {}, {}}};
+  const auto robot = Johnnie();
+  for (int t = 0; t < trials; ++t) {
+    const bool barrier = U(rng) < 0.4;
+    const double l = barrier ? 0.03 + 0.06 * U(rng) : 0.2 + 0.5 * U(rng);
+    const double w = 0.3 + 0.7 * U(rng);
+    const double h = barrier ? 0.03 + 0.06 * U(rng) : 0.15 + 0.35 * U(rng);
+    const double yaw = guidance::DegToRad(barrier ? -20 + 40 * U(rng) : -60 + 120 * U(rng));
+    const double d = 1.0 + 3.0 * U(rng);
+    const double y = -0.3 + 0.6 * U(rng);
+    auto g = EmptyArea();
+    const auto truth = Box(d + 0.5 * l, y, guidance::RadToDeg(yaw), l, w, h, 40 + static_cast<int>(80 * U(rng)));
+    Add(g, truth);
+    const double tilt = guidance::RadToDeg(std::atan2(1.7, d + 0.3));
+    const auto X = CameraPose(1.7, tilt);
+    guidance::Obstacle tobs;
+    tobs.pose = {truth.x, truth.y, truth.yaw};
+    tobs.length = l, tobs.width = w;
+    const double true_d = gp::BaseDistance(tobs);
+    const bool over = h <= robot.limits.max_step_over_height && std::min(l, w) <= robot.limits.max_step_over_length;
+    gp::Tracker tracker;
+    bool started = false;
+    for (int k = 0; k < 6; ++k) {
+      const Eigen::Isometry3d measured = Perturb(X, guidance::DegToRad(0.05), rng);
+      guidance::Frame f = Render(g, X, 7000 + 10 * t + k, 2.0, 0.7, &measured);
+      const gp::Observation obs = gp::Perceive(f, robot, gp::PerceptionOptions{});
+      if (!started) {
+        if (obs.obstacles.empty()) continue;
+        tracker.Start(0, obs.obstacles);
+        started = true;
+        continue;
+      }
+      tracker.Update(f);
+      tracker.AddObservation(obs);
+    }
+    Band* b = nullptr;
+    for (auto& bb : bands)
+      if (true_d >= bb.lo && true_d < bb.hi) b = &bb;
+    if (!b) continue;
+    const auto est = started ? tracker.Estimates() : std::vector<guidance::Obstacle>{};
+    const guidance::Obstacle* best = nullptr;
+    for (const auto& e : est)
+      if (!best || (e.pose.p() - tobs.pose.p()).norm() < (best->pose.p() - tobs.pose.p()).norm()) best = &e;
+    if (!best || (best->pose.p() - tobs.pose.p()).norm() > 0.5) {
+      ++b->missed;
+      ++b->cls_n;
+      continue;
+    }
+    b->dist_err.push_back(std::abs(gp::BaseDistance(*best) - true_d));
+    const double dyaw = std::abs(guidance::WrapAngle(best->pose.yaw - yaw));
+    const bool swapped = dyaw > 0.25 * guidance::kPi && dyaw < 0.75 * guidance::kPi;
+    const double el = std::abs((swapped ? best->width : best->length) - l), ew = std::abs((swapped ? best->length : best->width) - w);
+    b->size_err.push_back(std::max({el, ew, std::abs(best->height - h)}));
+    ++b->cls_n;
+    b->cls_ok += (best->cls == (over ? guidance::ObstacleClass::kStepOver : guidance::ObstacleClass::kGoAround));
+  }
+  auto p95 = [](std::vector<double> v) {
+    if (v.empty()) return -1.0;
+    std::sort(v.begin(), v.end());
+    return v[static_cast<size_t>(0.95 * (v.size() - 1))];
+  };
+  std::printf("\nAccuracy after tracking (%d random boxes/barriers, 6 steady frames each, pose noise 0.05 deg):\n", trials);
+  std::printf("%-8s %5s %7s %16s %16s %10s\n", "band", "n", "missed", "dist err p95 m", "size err p95 m", "class ok");
+  for (const auto& b : bands)
+    std::printf("%-8s %5d %7d %16.4f %16.4f %9.1f%%\n", b.name, b.cls_n, b.missed, p95(b.dist_err), p95(b.size_err),
+                b.cls_n ? 100.0 * b.cls_ok / b.cls_n : 0.0);
+}
+
+void BM_ExtractLines(benchmark::State& st) {
+  const cv::Mat& img = Frame0().f.left;
+  for (auto _ : st) benchmark::DoNotOptimize(gp::ExtractLines(img, gp::LineOptions{}));
+}
+BENCHMARK(BM_ExtractLines)->Unit(benchmark::kMillisecond);
+
+void BM_SingleImageAnalysis(benchmark::State& st) {
+  guidance::Frame f = Frame0().f;
+  f.right = cv::Mat();
+  gp::PerceptionOptions o;
+  o.keep_debug = false;
+  const auto robot = Johnnie();
+  for (auto _ : st) benchmark::DoNotOptimize(gp::Perceive(f, robot, o));
+}
+BENCHMARK(BM_SingleImageAnalysis)->Unit(benchmark::kMillisecond);
+
+void BM_StereoAnalysis(benchmark::State& st) {
+  const guidance::Frame& f = Frame0().f;
+  gp::PerceptionOptions o;
+  o.keep_debug = false;
+  const auto robot = Johnnie();
+  for (auto _ : st) benchmark::DoNotOptimize(gp::Perceive(f, robot, o));
+}
+BENCHMARK(BM_StereoAnalysis)->Unit(benchmark::kMillisecond);
+
+void BM_TrackerUpdate(benchmark::State& st) {
+  const guidance::Frame& f = Frame0().f;
+  const auto obs = gp::Perceive(f, Johnnie(), gp::PerceptionOptions{});
+  gp::Tracker tracker;
+  tracker.Start(f.step, obs.obstacles);
+  for (auto _ : st) benchmark::DoNotOptimize(tracker.Update(f));
+}
+BENCHMARK(BM_TrackerUpdate)->Unit(benchmark::kMillisecond);
+
+void BM_LSD(benchmark::State& st) {
+  const cv::Mat& img = Frame0().f.left;
+  for (auto _ : st) benchmark::DoNotOptimize(Lsd(img));
+}
+BENCHMARK(BM_LSD)->Unit(benchmark::kMillisecond);
+
+void BM_FLD(benchmark::State& st) {
+  const cv::Mat& img = Frame0().f.left;
+  for (auto _ : st) benchmark::DoNotOptimize(Fld(img));
+}
+BENCHMARK(BM_FLD)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  cv::setNumThreads(1);  // one core, as the guidance cycle runs
+  benchmark::Initialize(&argc, argv);
+  PrintEndpointTable();
+  int trials = 90;
+  if (const char* e = std::getenv("WALKGUIDE_ACCURACY_TRIALS")) trials = std::atoi(e);
+  PrintAccuracyTable(trials);
+  benchmark::RunSpecifiedBenchmarks();
+  return 0;
+}
