@@ -160,8 +160,9 @@ struct HttpResult {
 inline bool RunFor(net::io_context& ioc, const bool& done, std::chrono::milliseconds timeout) {
   ioc.restart();
   const auto end = std::chrono::steady_clock::now() + timeout;
-  while (!done && std::chrono::steady_clock::now() < end) {
-    ioc.run_for(std::chrono::milliseconds(20));
+  // run_one_for returns after each completed handler, so `done` is seen at once.
+  for (auto now = std::chrono::steady_clock::now(); !done && now < end; now = std::chrono::steady_clock::now()) {
+    ioc.run_one_for(end - now);
     if (ioc.stopped()) ioc.restart();
   }
   return done;
