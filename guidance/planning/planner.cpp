@@ -5,8 +5,11 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <functional>
 #include <limits>
+#include <memory>
+#include <mutex>
 #include <queue>
 #include <unordered_map>
 
@@ -26,35 +29,52 @@ struct State {
   Foothold stance, swing;
   Foot stance_foot = Foot::kLeft;
   double last_length = 0.0;
+  int last_prim = -1;  // the primitive that led here (-1 at the root)
   int depth = 0;
   int target = 0;  // goal search: index of the next target (waypoints, then goal)
 };
 
-struct Key {
-  long long v[9];
-  bool operator==(const Key& o) const { return std::equal(std::begin(v), std::end(v), std::begin(o.v)); }
+inline uint64_t Mix(uint64_t x) {  // splitmix64 finaliser
+  x += 0x9E3779B97F4A7C15ull;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+  return x ^ (x >> 31);
+}
+
+template <size_t N>
+struct QKey {
+  long long v[N];
+  bool operator==(const QKey& o) const { return std::equal(std::begin(v), std::end(v), std::begin(o.v)); }
 };
-struct KeyHash {
-  size_t operator()(const Key& k) const {
-    size_t h = 1469598103934665603ull;
-    for (long long x : k.v) h = (h ^ static_cast<size_t>(x)) * 1099511628211ull;
-    return h;
+struct QKeyHash {
+  template <size_t N>
+  size_t operator()(const QKey<N>& k) const {
+    uint64_t h = 0;
+    for (long long x : k.v) h = Mix(h ^ static_cast<uint64_t>(x));
+    return static_cast<size_t>(h);
   }
 };
+using Key = QKey<9>;
+using EdgeKey = QKey<8>;
+using StanceKey = QKey<3>;
 
-long long Q(double v, double q) { return std::llround(v / q); }
+// Quantised coordinate (round half away from zero, inline: keys are made in the inner loops).
+inline long long Q(double v, double q) {
+  const double x = v / q;
+  return static_cast<long long>(x >= 0 ? x + 0.5 : x - 0.5);
+}
 
-struct EdgeKey {
-  long long v[8];
-  bool operator==(const EdgeKey& o) const { return std::equal(std::begin(v), std::end(v), std::begin(o.v)); }
-};
-struct EdgeKeyHash {
-  size_t operator()(const EdgeKey& k) const {
-    size_t h = 1469598103934665603ull;
-    for (long long x : k.v) h = (h ^ static_cast<size_t>(x)) * 1099511628211ull;
-    return h;
-  }
-};
+// WrapAngle with its common case inline: a yaw already in (-pi, pi] is returned as is (so is it there).
+inline double Wrap(double a) { return a > -kPi && a <= kPi ? a : WrapAngle(a); }
+
+// The pose a primitive puts the swing foot at, from the stance pose with its yaw's cosine and sine
+// precomputed (the same arithmetic as Pose2::Compose).
+inline Pose2 Place(const Pose2& stance, double c, double s, const Primitive& p, double side, double stance_width) {
+  const double qx = p.length, qy = side * (stance_width + p.lateral);
+  return {stance.x + c * qx - s * qy, stance.y + s * qx + c * qy, Wrap(stance.yaw + p.turn)};
+}
+
+inline double SideOf(Foot swinging) { return swinging == Foot::kLeft ? 1.0 : -1.0; }
 
 // Applies primitives and checks them, with memoised results (off for the exhaustive reference).
 class Expander {
@@ -64,31 +84,30 @@ class Expander {
 
   // The foothold a primitive puts the swing foot on (before any check).
   Pose2 Target(const State& s, const Primitive& p) const {
-    const double side = Other(s.stance_foot) == Foot::kLeft ? 1.0 : -1.0;
-    return s.stance.pose.Compose({p.length, side * (robot_.stance_width + p.lateral), p.turn});
+    return Place(s.stance.pose, std::cos(s.stance.pose.yaw), std::sin(s.stance.pose.yaw), p,
+                 SideOf(Other(s.stance_foot)), robot_.stance_width);
   }
 
   struct Edge {
     bool ok = false;
     State child;
     double apex_z = 0.0;
-    Refusal refusal;
+    const Refusal* refusal = nullptr;  // valid until the next Apply (or for the expander's life with cache)
   };
 
-  Edge Apply(const State& s, int prim_index) {
+  // `target` is Target(s, primitive) when the caller has it.
+  Edge Apply(const State& s, int prim_index, const Pose2* target = nullptr) {
     const Primitive& p = robot_.primitives[static_cast<size_t>(prim_index)];
     Edge e;
-    const Pose2 target = Target(s, p);
-    const StanceResult st = Stance(target);
+    const Pose2 t = target != nullptr ? *target : Target(s, p);
+    const StanceResult& st = Stance(t);
     if (!st.ok) {
-      e.refusal = st.refusal;
-      e.refusal.primitive = p.name;
+      e.refusal = &st.refusal;
       return e;
     }
-    const SwingResult sw = Swing(s.swing, st.foothold, p.clearance);
+    const SwingResult& sw = Swing(s.swing, st.foothold, p.clearance);
     if (!sw.ok) {
-      e.refusal = sw.refusal;
-      e.refusal.primitive = p.name;
+      e.refusal = &sw.refusal;
       return e;
     }
     e.ok = true;
@@ -98,6 +117,7 @@ class Expander {
     e.child.swing = s.stance;
     e.child.stance_foot = Other(s.stance_foot);
     e.child.last_length = p.length;
+    e.child.last_prim = prim_index;
     e.child.depth = s.depth + 1;
     return e;
   }
@@ -105,44 +125,46 @@ class Expander {
   long checks() const { return checks_; }
 
  private:
-  StanceResult Stance(const Pose2& pose) {
-    if (!cache_) return ++checks_, checker_.CheckStance(pose);
+  const StanceResult& Stance(const Pose2& pose) {
+    ++lookups_;
+    if (!cache_) return ++checks_, last_stance_ = checker_.CheckStance(pose);
     const double q = options_.key_quantum;
-    const EdgeKey k{{Q(pose.x, q), Q(pose.y, q), Q(pose.yaw, q), 0, 0, 0, 0, 0}};
-    auto it = stance_cache_.find(k);
-    if (it != stance_cache_.end()) return it->second;
-    ++checks_;
-    return stance_cache_.emplace(k, checker_.CheckStance(pose)).first->second;
+    const StanceKey k{{Q(pose.x, q), Q(pose.y, q), Q(pose.yaw, q)}};
+    auto [it, inserted] = stance_cache_.try_emplace(k);
+    if (inserted) ++checks_, it->second = checker_.CheckStance(pose);
+    return it->second;
   }
-  SwingResult Swing(const Foothold& a, const Foothold& b, double c) {
-    if (!cache_) return ++checks_, checker_.CheckSwing(a, b, c);
+  const SwingResult& Swing(const Foothold& a, const Foothold& b, double c) {
+    if (!cache_) return ++checks_, last_swing_ = checker_.CheckSwing(a, b, c);
     const double q = options_.key_quantum;
     const EdgeKey k{{Q(a.pose.x, q), Q(a.pose.y, q), Q(a.pose.yaw, q), Q(a.z, q), Q(b.pose.x, q), Q(b.pose.y, q),
                      Q(b.pose.yaw, q), Q(c, q) * 7919 + Q(b.z, q)}};
-    auto it = swing_cache_.find(k);
-    if (it != swing_cache_.end()) return it->second;
-    ++checks_;
-    return swing_cache_.emplace(k, checker_.CheckSwing(a, b, c)).first->second;
+    auto [it, inserted] = swing_cache_.try_emplace(k);
+    if (inserted) ++checks_, it->second = checker_.CheckSwing(a, b, c);
+    return it->second;
   }
 
   const RobotModel& robot_;
   const StepChecker& checker_;
   const PlannerOptions& options_;
   bool cache_;
-  long checks_ = 0;
-  std::unordered_map<EdgeKey, StanceResult, EdgeKeyHash> stance_cache_;
-  std::unordered_map<EdgeKey, SwingResult, EdgeKeyHash> swing_cache_;
+  long checks_ = 0, lookups_ = 0;
+  StanceResult last_stance_;
+  SwingResult last_swing_;
+  std::unordered_map<StanceKey, StanceResult, QKeyHash> stance_cache_;
+  std::unordered_map<EdgeKey, SwingResult, QKeyHash> swing_cache_;
 };
 
 // Keeps the refusal met furthest along, preferring one that names an obstacle.
 struct RefusalKeeper {
   Refusal best;
   double best_progress = -kInf;
-  void Offer(const Refusal& r, double progress) {
+  void Offer(const Refusal& r, const std::string& primitive, double progress) {
     const bool named = r.obstacle_id >= 0, best_named = best.obstacle_id >= 0;
     if (best.kind == RefusalKind::kNone || (named && !best_named) ||
         (named == best_named && progress > best_progress)) {
       best = r;
+      best.primitive = primitive;
       best_progress = progress;
     }
   }
@@ -186,8 +208,8 @@ struct Problem {
     root.stance.z = 0.0;  // S_F's origin is on the stance sole
     root.stance_foot = req.stance;
     root.last_length = req.previous_step_length;
-    const double side = Other(req.stance) == Foot::kLeft ? 1.0 : -1.0;
-    const Pose2 swing = req.swing_pose.value_or(Pose2{-req.previous_step_length, side * robot.stance_width, 0.0});
+    const Pose2 swing = req.swing_pose.value_or(
+        Pose2{-req.previous_step_length, SideOf(Other(req.stance)) * robot.stance_width, 0.0});
     root.swing = checker->SurfaceAt(swing);
     if (req.swing_z) root.swing.z = *req.swing_z;
     targets = req.waypoints;
@@ -219,6 +241,21 @@ PlannedStep MakeStep(const State& parent, const State& child, const Primitive& p
   return st;
 }
 
+struct Deadline {
+  Clock::time_point t0;
+  double ms;
+  int interval;
+  int counter = 0;
+  bool expired = false;
+  bool Check() {
+    if (expired) return true;
+    if (ms <= 0) return false;
+    if (++counter % interval != 0) return false;
+    expired = MsSince(t0) >= ms;
+    return expired;
+  }
+};
+
 // ---------------------------------------------------------------------------------------------------------
 // Straight walking (seed 001 section 4): the next obstacle in the lane, its pass line, and eq. (5).
 struct Lane {
@@ -229,10 +266,9 @@ struct Lane {
 };
 
 double HeelX(const Foothold& f, const FootGeometry& foot) {
-  const Polygon2 c = RectangleCorners(f.pose.p(), f.pose.yaw, foot.length, foot.width);
-  double x = kInf;
-  for (const auto& v : c) x = std::min(x, v.x());
-  return x;
+  // The rearmost corner of the foot rectangle.
+  const double c = std::cos(f.pose.yaw), s = std::sin(f.pose.yaw);
+  return f.pose.x - 0.5 * foot.length * std::abs(c) - 0.5 * foot.width * std::abs(s);
 }
 
 Lane NextObstacle(const Problem& pb) {
@@ -253,7 +289,7 @@ Lane NextObstacle(const Problem& pb) {
   }
   for (const auto& [id, e] : extent) {
     if (e.second <= rear) continue;
-    if (e.first < lane.x_near) {
+    if (e.first < lane.x_near || (e.first == lane.x_near && id < lane.obstacle_id)) {
       lane.has_obstacle = true;
       lane.obstacle_id = id;
       lane.x_near = e.first;
@@ -279,105 +315,146 @@ double Ratio(const std::vector<int>& seq, const RobotModel& r, double l0) {
   return d > 0 ? k / d : kInf;
 }
 
-struct Deadline {
-  Clock::time_point t0;
-  double ms;
-  int interval;
-  int counter = 0;
-  bool expired = false;
-  bool Check() {
-    if (expired) return true;
-    if (ms <= 0) return false;
-    if (++counter % interval != 0) return false;
-    expired = MsSince(t0) >= ms;
-    return expired;
-  }
-};
-
-// Memoised depth-first search with Dinkelbach's parametric form of eq. (5): for a trial ratio rho the
-// best completion from a state minimises sum(k - rho * d); equal states share their subtree's value.
-class StraightSearch {
+// Seed 001's search of the primitive tree, exactly, in two phases:
+// 1. The reachable state graph is built once, breadth first (so every state is first met at its least
+//    depth): a state is both feet, the last step length and the standing foot; an edge is a primitive
+//    whose stance and swing checks pass (memoised per foothold and per swing). Children that have passed
+//    the obstacle end a sequence; those at max_steps that have not are dropped.
+// 2. Eq. (5) is a ratio, solved by Dinkelbach iterations: for a trial ratio rho the best sequence
+//    minimises sum(k - rho d), by dynamic programming over (state, depth) on that graph, backwards from
+//    the deepest layer. The graph is a DAG (every primitive advances), so this is the minimum over all
+//    sequences the enumeration visits.
+class StraightGraph {
  public:
-  StraightSearch(Problem& pb, const Lane& lane, Deadline& dl, RefusalKeeper& refusals)
-      : pb_(pb), lane_(lane), dl_(dl), refusals_(refusals), ex_(*pb.active, *pb.checker, pb.options, true) {
-    // Every step advances by at least l_min, so the obstacle is passed after at most n steps: when that is
-    // within max_steps the depth limit never binds and equal states at different depths share a value.
-    double l_min = kInf;
-    for (const auto& p : pb.active->primitives) l_min = std::min(l_min, p.length);
-    if (l_min > 0) {
-      const double rear = std::min(pb.root.stance.pose.x, pb.root.swing.pose.x);
-      const double n = std::ceil((lane.x_pass + 0.5 * pb.active->foot.length - rear) / l_min) + 2;
-      depth_in_key_ = n > pb.options.max_steps;
-    }
-  }
+  StraightGraph(Problem& pb, const Lane& lane, Deadline& dl, RefusalKeeper& refusals)
+      : pb_(pb), lane_(lane), dl_(dl), refusals_(refusals), ex_(*pb.active, *pb.checker, pb.options, true) {}
 
-  // Returns false when the deadline interrupted it; seq empty: no sequence.
-  bool Solve(double rho, std::vector<int>* seq, std::vector<State>* states, std::vector<double>* apex) {
-    rho_ = rho;
-    memo_.clear();
-    aborted_ = false;
-    const double v = Value(pb_.root);
-    if (aborted_) return false;
-    seq->clear(), states->clear(), apex->clear();
-    if (!std::isfinite(v)) return true;
-    State s = pb_.root;
-    states->push_back(s);
-    while (true) {
-      const Entry& e = memo_.at(MakeKey(s));
-      if (e.prim < 0) break;
-      seq->push_back(e.prim);
-      apex->push_back(e.apex);
-      s = e.child;
-      states->push_back(s);
-      if (Passed(s, lane_, pb_.active->foot)) break;
+  // False when the deadline or max_nodes interrupted it.
+  bool Build() {
+    const int max_steps = pb_.options.max_steps;
+    const RobotModel& r = *pb_.active;
+    nodes_.push_back({pb_.root, 0, 0, 0});
+    index_.emplace(MakeKey(pb_.root), 0);
+    for (size_t i = 0; i < nodes_.size(); ++i) {
+      if (dl_.Check() || expanded_ >= pb_.options.max_nodes) return false;
+      ++expanded_;
+      const State s = nodes_[i].s;
+      const int depth = nodes_[i].depth;
+      nodes_[i].first_edge = static_cast<int>(edges_.size());
+      const double c = std::cos(s.stance.pose.yaw), sn = std::sin(s.stance.pose.yaw);
+      const double side = SideOf(Other(s.stance_foot));
+      for (int j : pb_.graph.Successors(s.last_length)) {
+        const Primitive& p = r.primitives[static_cast<size_t>(j)];
+        const Pose2 target = Place(s.stance.pose, c, sn, p, side, r.stance_width);
+        // A child that neither passes nor may go on is dropped before any check.
+        const bool passed = HeelX({target, 0.0, -1}, r.foot) >= lane_.x_pass && HeelX(s.stance, r.foot) >= lane_.x_pass;
+        if (!passed && depth + 1 >= max_steps) continue;
+        Expander::Edge e = ex_.Apply(s, j, &target);
+        if (!e.ok) {
+          refusals_.Offer(*e.refusal, p.name, s.stance.pose.x);
+          continue;
+        }
+        SEdge edge{j, -1, e.apex_z, p.cost, 0.5 * (s.last_length + p.length)};
+        if (!passed) {
+          auto [it, inserted] = index_.try_emplace(MakeKey(e.child), static_cast<int>(nodes_.size()));
+          if (inserted) {
+            e.child.depth = depth + 1;
+            nodes_.push_back({e.child, depth + 1, 0, 0});
+          }
+          edge.child = it->second;
+        }
+        edges_.push_back(edge);
+      }
+      nodes_[i].n_edges = static_cast<int>(edges_.size()) - nodes_[i].first_edge;
     }
-    value_ = v;
+    // Value slots: node i holds depths depth_i .. max_steps - 1.
+    offset_.resize(nodes_.size() + 1);
+    offset_[0] = 0;
+    for (size_t i = 0; i < nodes_.size(); ++i) offset_[i + 1] = offset_[i] + (max_steps - nodes_[i].depth);
+    value_.assign(static_cast<size_t>(offset_.back()), kInf);
+    choice_.assign(static_cast<size_t>(offset_.back()), -1);
     return true;
   }
-  double value() const { return value_; }
-  long nodes() const { return nodes_; }
+
+  // min over sequences of sum(k - rho d); the sequence (edge indices) in *path, empty when there is none.
+  double Solve(double rho, std::vector<int>* path) {
+    const int max_steps = pb_.options.max_steps;
+    // Nodes are in breadth-first order, so those with depth_i <= d form a prefix.
+    size_t prefix = nodes_.size();
+    for (int d = max_steps - 1; d >= 0; --d) {
+      while (prefix > 0 && nodes_[prefix - 1].depth > d) --prefix;
+      for (size_t i = 0; i < prefix; ++i) {
+        const SNode& n = nodes_[i];
+        double best = kInf;
+        int arg = -1;
+        for (int k = n.first_edge; k < n.first_edge + n.n_edges; ++k) {
+          const SEdge& e = edges_[static_cast<size_t>(k)];
+          double v = e.cost - rho * e.dist;
+          if (e.child >= 0) {
+            if (d + 1 >= max_steps) continue;
+            v += value_[Slot(e.child, d + 1)];
+          }
+          if (v < best) best = v, arg = k;
+        }
+        value_[Slot(static_cast<int>(i), d)] = best;
+        choice_[Slot(static_cast<int>(i), d)] = arg;
+      }
+    }
+    path->clear();
+    const double v = value_[Slot(0, 0)];
+    if (!std::isfinite(v)) return v;
+    int node = 0, d = 0;
+    while (node >= 0) {
+      const int k = choice_[Slot(node, d)];
+      path->push_back(k);
+      node = edges_[static_cast<size_t>(k)].child;
+      ++d;
+    }
+    return v;
+  }
+
+  // The steps of a path of edge indices.
+  void Steps(const std::vector<int>& path, std::vector<int>* seq, std::vector<PlannedStep>* steps) const {
+    seq->clear(), steps->clear();
+    State s = nodes_[0].s;
+    const RobotModel& r = *pb_.active;
+    for (int k : path) {
+      const SEdge& e = edges_[static_cast<size_t>(k)];
+      const Primitive& p = r.primitives[static_cast<size_t>(e.prim)];
+      State c = s;
+      c.swing = s.stance;
+      c.stance = pb_.checker->CheckStance(ex_.Target(s, p)).foothold;
+      c.stance_foot = Other(s.stance_foot);
+      c.last_length = p.length;
+      seq->push_back(e.prim);
+      steps->push_back(MakeStep(s, c, p, e.prim, e.apex));
+      s = c;
+    }
+  }
+
+  long nodes() const { return expanded_; }
   long checks() const { return ex_.checks(); }
 
  private:
-  struct Entry {
-    double v = kInf;
-    int prim = -1;
-    double apex = 0;
-    State child;
+  struct SNode {
+    State s;
+    int depth;  // least depth (breadth-first)
+    int first_edge, n_edges;
   };
+  struct SEdge {
+    int prim;
+    int child;  // node index; -1: the child has passed the obstacle (the sequence ends)
+    double apex;
+    double cost, dist;
+  };
+  size_t Slot(int node, int d) const {
+    return static_cast<size_t>(offset_[static_cast<size_t>(node)] + (d - nodes_[static_cast<size_t>(node)].depth));
+  }
   Key MakeKey(const State& s) const {
     const double q = pb_.options.key_quantum;
     return Key{{Q(s.stance.pose.x, q), Q(s.stance.pose.y, q), Q(s.stance.pose.yaw, q), Q(s.swing.pose.x, q),
                 Q(s.swing.pose.y, q), Q(s.swing.pose.yaw, q), Q(s.last_length, q),
-                static_cast<long long>(s.stance_foot == Foot::kLeft), depth_in_key_ ? s.depth : 0}};
-  }
-  double Value(const State& s) {
-    const Key k = MakeKey(s);
-    if (auto it = memo_.find(k); it != memo_.end()) return it->second.v;
-    if (dl_.Check() || nodes_ >= pb_.options.max_nodes) {
-      aborted_ = true;
-      return kInf;
-    }
-    ++nodes_;
-    Entry best;
-    for (int i : pb_.graph.Successors(s.last_length)) {
-      const Primitive& p = pb_.active->primitives[static_cast<size_t>(i)];
-      Expander::Edge e = ex_.Apply(s, i);
-      if (!e.ok) {
-        refusals_.Offer(e.refusal, s.stance.pose.x);
-        continue;
-      }
-      const double step = p.cost - rho_ * 0.5 * (s.last_length + p.length);
-      double rest = 0.0;
-      if (!Passed(e.child, lane_, pb_.active->foot)) {
-        if (e.child.depth >= pb_.options.max_steps) continue;
-        rest = Value(e.child);
-        if (aborted_) return kInf;
-      }
-      if (step + rest < best.v) best = Entry{step + rest, i, e.apex_z, e.child};
-    }
-    memo_[k] = best;
-    return best.v;
+                static_cast<long long>(s.stance_foot == Foot::kLeft), 0}};
   }
 
   Problem& pb_;
@@ -385,12 +462,13 @@ class StraightSearch {
   Deadline& dl_;
   RefusalKeeper& refusals_;
   Expander ex_;
-  double rho_ = 0.0;
-  double value_ = kInf;
-  bool aborted_ = false;
-  bool depth_in_key_ = true;
-  long nodes_ = 0;
-  std::unordered_map<Key, Entry, KeyHash> memo_;
+  long expanded_ = 0;
+  std::vector<SNode> nodes_;
+  std::vector<SEdge> edges_;
+  std::unordered_map<Key, int, QKeyHash> index_;
+  std::vector<int> offset_;
+  std::vector<double> value_;
+  std::vector<int> choice_;
 };
 
 std::vector<PlannedStep> ToSteps(const std::vector<int>& seq, const std::vector<State>& states,
@@ -418,7 +496,7 @@ bool Nominal(Problem& pb, const PlanRequest& req, PlanResult* res, RefusalKeeper
     if (best < 0) break;
     Expander::Edge e = ex.Apply(s, best);
     if (!e.ok) {
-      refusals.Offer(e.refusal, s.stance.pose.x);
+      refusals.Offer(*e.refusal, pb.active->primitives[static_cast<size_t>(best)].name, s.stance.pose.x);
       break;
     }
     seq.push_back(best);
@@ -448,32 +526,33 @@ PlanResult PlanStraight(Problem& pb, const PlanRequest& req, Deadline& dl) {
       return res;
     }
   }
-  StraightSearch search(pb, lane, dl, refusals);
-  std::vector<int> best_seq, seq;
-  std::vector<State> best_states, states;
-  std::vector<double> best_apex, apex;
+  StraightGraph graph(pb, lane, dl, refusals);
+  const bool built = graph.Build();
+  std::vector<int> path, seq, best_seq;
+  std::vector<PlannedStep> steps, best_steps;
   double rho = 0.0, best_ratio = kInf;
   bool complete = false;
-  for (int it = 0; it < pb.options.max_ratio_iterations; ++it) {
-    if (!search.Solve(rho, &seq, &states, &apex)) break;  // deadline
-    if (seq.empty()) {  // no sequence at all: blocked
+  for (int it = 0; built && it < pb.options.max_ratio_iterations; ++it) {
+    const double v = graph.Solve(rho, &path);
+    if (path.empty()) {  // no sequence at all: blocked
       complete = true;
       break;
     }
+    graph.Steps(path, &seq, &steps);
     const double ratio = Ratio(seq, *pb.active, req.previous_step_length);
-    if (ratio < best_ratio) best_ratio = ratio, best_seq = seq, best_states = states, best_apex = apex;
+    if (ratio < best_ratio) best_ratio = ratio, best_seq = seq, best_steps = steps;
     // F(rho) = min(N - rho D) >= 0 means rho is the optimal ratio (Dinkelbach).
-    if (it > 0 && search.value() > -pb.options.ratio_tolerance * std::max(1.0, std::abs(rho))) {
+    if (it > 0 && v > -pb.options.ratio_tolerance * std::max(1.0, std::abs(rho))) {
       complete = true;
       break;
     }
     rho = best_ratio;
   }
-  res.nodes_expanded = search.nodes();
-  res.edges_checked += search.checks();
+  res.nodes_expanded = graph.nodes();
+  res.edges_checked += graph.checks();
   if (!best_seq.empty()) {
     res.status = complete ? PlanResult::Status::kFound : PlanResult::Status::kDeadline;
-    res.steps = ToSteps(best_seq, best_states, best_apex, *pb.active);
+    res.steps = best_steps;
     res.cost = best_ratio;
     res.reaches_target = true;
   } else {
@@ -511,7 +590,7 @@ PlanResult PlanStraightExhaustive(Problem& pb, const PlanRequest& req) {
       if (std::abs(p.length - s.last_length) > pb.active->limits.max_length_change + 1e-9) continue;
       Expander::Edge e = ex.Apply(s, static_cast<int>(i));
       if (!e.ok) {
-        refusals.Offer(e.refusal, s.stance.pose.x);
+        refusals.Offer(*e.refusal, p.name, s.stance.pose.x);
         continue;
       }
       seq.push_back(static_cast<int>(i));
@@ -540,16 +619,20 @@ PlanResult PlanStraightExhaustive(Problem& pb, const PlanRequest& req) {
   return res;
 }
 
+
 // ---------------------------------------------------------------------------------------------------------
-// Goal search for a robot that side-steps and turns: A* over the primitive tree with an admissible,
-// consistent heuristic, collision checks made lazily when a node is taken from the open list, and
-// duplicate states pruned by dominance (cheaper and not deeper).
-// Foot-travel lower bound: every step costs at least rho times the distance its swing foot travels
-// (rho = min over primitives of k / longest swing travel). Both feet must get near the target, so the
-// remaining cost is at least rho * max(2 * (midpoint distance - tolerance), G(L) + G(R)), where G is the
-// geodesic distance of a foot around obstacles it can never lift over (octagons inside their enlarged
-// footprints grown by half a foot width), minus the spread the feet may have at the end.
-// Admissible; A* re-expands a state reached more cheaply, so optimality does not need consistency.
+// Goal search for a robot that side-steps and turns: A* over the primitive tree with an admissible
+// heuristic, collision checks made lazily when a node is taken from the open list, and duplicate states
+// pruned by dominance (cheaper and not deeper).
+//
+// The terminal score. A sequence ends at the goal (score: sum of k) or at the horizon, where it is scored
+// by sum of k + h_T(end state), with the foot-travel bound h_T:
+// every step costs at least rho times the distance its swing foot travels (rho = min over primitives of
+// k / longest swing travel). Both feet must get near the target, so the remaining cost is at least
+// rho * X, X = max(X_mid, X_feet): X_mid = 2 * (midpoint distance - tolerance + waypoint tail) and X_feet =
+// G(L) + G(R) - the feet's possible spread at the end + 2 * tail, where G is the geodesic distance of a foot
+// around obstacles it can never lift over (octagons inside their enlarged footprints grown by half a foot
+// width). h_T defines what the horizon-cut optimum is; the search below only bounds it.
 class GoalHeuristic {
  public:
   GoalHeuristic(const Problem& pb, double tolerance) : tol_(tolerance), targets_(pb.targets) {
@@ -591,32 +674,42 @@ class GoalHeuristic {
     for (const auto& so : pb.checker->solids()) {
       if (so.cls != ObstacleClass::kGoAround || so.z_top_enlarged <= cap) continue;
       const double a0 = so.exmin, a1 = so.exmax, b0 = so.eymin, b1 = so.eymax;
-      blocks_.push_back({so.frame.Apply({a0, b0 - g}), so.frame.Apply({a1, b0 - g}), so.frame.Apply({a1 + g, b0}),
-                         so.frame.Apply({a1 + g, b1}), so.frame.Apply({a1, b1 + g}), so.frame.Apply({a0, b1 + g}),
-                         so.frame.Apply({a0 - g, b1}), so.frame.Apply({a0 - g, b0})});
+      AddBlock({so.frame.Apply({a0, b0 - g}), so.frame.Apply({a1, b0 - g}), so.frame.Apply({a1 + g, b0}),
+                so.frame.Apply({a1 + g, b1}), so.frame.Apply({a1, b1 + g}), so.frame.Apply({a0, b1 + g}),
+                so.frame.Apply({a0 - g, b1}), so.frame.Apply({a0 - g, b0})});
     }
-    if (blocks_.empty()) return;
+    if (blocks_.empty()) {
+      usable_.assign(targets_.size(), false);
+      return;
+    }
     for (const auto& b : blocks_)
-      for (const auto& v : b)
+      for (const auto& v : b.v)
         if (!InsideAny(v)) verts_.push_back(v);
     // Geodesic from every vertex to every target (Dijkstra on the visibility graph), unless an
     // obstacle comes near the target, where the end spread would no longer bound the geodesic.
+    const size_t nv = verts_.size();
+    std::vector<signed char> vis(nv * nv, -1);  // vertex-vertex visibility, computed once for all targets
+    auto visible = [&](size_t a, size_t b) {
+      signed char& v = vis[a * nv + b];
+      if (v < 0) v = vis[b * nv + a] = Visible(verts_[a], verts_[b]) ? 1 : 0;
+      return v == 1;
+    };
     for (const auto& t : targets_) {
       bool usable = true;
-      for (const auto& b : blocks_) usable = usable && DistanceToConvex(b, t) > end_radius_;
-      std::vector<double> d(verts_.size(), kInf);
+      for (const auto& b : blocks_) usable = usable && DistanceToConvex(b.v, t) > end_radius_;
+      std::vector<double> d(nv, kInf);
       if (usable) {
-        std::vector<bool> done(verts_.size(), false);
-        for (size_t i = 0; i < verts_.size(); ++i)
+        std::vector<bool> done(nv, false);
+        for (size_t i = 0; i < nv; ++i)
           if (Visible(verts_[i], t)) d[i] = (verts_[i] - t).norm();
-        for (size_t it = 0; it < verts_.size(); ++it) {
-          size_t u = verts_.size();
-          for (size_t i = 0; i < verts_.size(); ++i)
-            if (!done[i] && (u == verts_.size() || d[i] < d[u])) u = i;
-          if (u == verts_.size() || !std::isfinite(d[u])) break;
+        for (size_t it = 0; it < nv; ++it) {
+          size_t u = nv;
+          for (size_t i = 0; i < nv; ++i)
+            if (!done[i] && (u == nv || d[i] < d[u])) u = i;
+          if (u == nv || !std::isfinite(d[u])) break;
           done[u] = true;
-          for (size_t i = 0; i < verts_.size(); ++i)
-            if (!done[i] && Visible(verts_[u], verts_[i])) d[i] = std::min(d[i], d[u] + (verts_[u] - verts_[i]).norm());
+          for (size_t i = 0; i < nv; ++i)
+            if (!done[i] && visible(u, i)) d[i] = std::min(d[i], d[u] + (verts_[u] - verts_[i]).norm());
         }
       }
       usable_.push_back(usable);
@@ -624,18 +717,56 @@ class GoalHeuristic {
     }
   }
 
+  // h_T of a state.
   double operator()(const State& s) const {
     if (s.target >= static_cast<int>(targets_.size())) return 0.0;
     const size_t i = static_cast<size_t>(s.target);
-    const double mid = 2 * (std::max(0.0, Midpoint2Target(s, targets_[i]) - tol_) + tail_[i]);
     double feet = 0.0;
-    if (!blocks_.empty() && usable_[i])
-      feet = std::max(0.0, Geodesic(s.stance.pose.p(), i) - end_radius_) +
-             std::max(0.0, Geodesic(s.swing.pose.p(), i) - end_radius_) + 2 * tail_[i];
-    return rho_ * std::max(mid, feet);
+    if (usable_[i]) feet = FeetTravel(Geodesic(s.stance.pose.p(), i), Geodesic(s.swing.pose.p(), i), i);
+    return rho_ * std::max(MidTravel(s), feet);
   }
 
+  // The parts of h_T: X_mid, the geodesic of one foot, X_feet from the feet's geodesics.
+  double MidTravel(const State& s) const {
+    const size_t i = static_cast<size_t>(s.target);
+    return 2 * (std::max(0.0, Midpoint2Target(s, targets_[i]) - tol_) + tail_[i]);
+  }
+  bool FeetUsable(int target) const { return usable_[static_cast<size_t>(target)]; }
+  double Geodesic(const Eigen::Vector2d& x, size_t i) const {
+    if (InsideAny(x)) return 0.0;  // an unchecked pose inside an obstacle: no information
+    const Eigen::Vector2d& t = targets_[i];
+    if (Visible(x, t)) return (x - t).norm();
+    double best = kInf;
+    for (size_t k = 0; k < verts_.size(); ++k) {
+      const double via = (x - verts_[k]).norm() + geo_[i][k];
+      if (via < best && Visible(x, verts_[k])) best = via;
+    }
+    return std::isfinite(best) ? best : (x - t).norm();
+  }
+  double FeetTravel(double g_stance, double g_swing, size_t i) const {
+    return std::max(0.0, g_stance - end_radius_) + std::max(0.0, g_swing - end_radius_) + 2 * tail_[i];
+  }
+  double rho() const { return rho_; }
+
  private:
+  struct Block {
+    Polygon2 v;                        // the octagon, counter-clockwise
+    std::vector<Eigen::Vector2d> e;    // edges v[k+1] - v[k]
+    std::vector<double> en;            // their lengths
+    double x0, x1, y0, y1;             // bounds
+  };
+  void AddBlock(Polygon2 v) {
+    Block b;
+    b.x0 = b.y0 = kInf, b.x1 = b.y1 = -kInf;
+    for (size_t k = 0; k < v.size(); ++k) {
+      b.e.push_back(v[(k + 1) % v.size()] - v[k]);
+      b.en.push_back(b.e.back().norm());
+      b.x0 = std::min(b.x0, v[k].x()), b.x1 = std::max(b.x1, v[k].x());
+      b.y0 = std::min(b.y0, v[k].y()), b.y1 = std::max(b.y1, v[k].y());
+    }
+    b.v = std::move(v);
+    blocks_.push_back(std::move(b));
+  }
   static double Cross2(const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return a.x() * b.y() - a.y() * b.x(); }
   // Strictly inside a convex polygon (counter-clockwise), by more than a hair.
   static bool StrictlyInside(const Polygon2& p, const Eigen::Vector2d& q) {
@@ -646,23 +777,29 @@ class GoalHeuristic {
     return true;
   }
   bool InsideAny(const Eigen::Vector2d& q) const {
-    return std::any_of(blocks_.begin(), blocks_.end(), [&](const Polygon2& b) { return StrictlyInside(b, q); });
+    return std::any_of(blocks_.begin(), blocks_.end(), [&](const Block& b) {
+      return q.x() > b.x0 && q.x() < b.x1 && q.y() > b.y0 && q.y() < b.y1 && StrictlyInside(b.v, q);
+    });
   }
   static double DistanceToConvex(const Polygon2& p, const Eigen::Vector2d& q) {
     if (StrictlyInside(p, q)) return 0.0;
     return DistanceToBoundary(p, q);
   }
-  // The open segment a-b passes through a block's interior (Cyrus-Beck clipping).
+  // The open segment a-b passes through no block's interior (Cyrus-Beck clipping). A block whose bounds
+  // the segment's bounds miss cannot be entered.
   bool Visible(const Eigen::Vector2d& a, const Eigen::Vector2d& b) const {
     const Eigen::Vector2d d = b - a;
-    for (const Polygon2& p : blocks_) {
+    const double sx0 = std::min(a.x(), b.x()), sx1 = std::max(a.x(), b.x());
+    const double sy0 = std::min(a.y(), b.y()), sy1 = std::max(a.y(), b.y());
+    for (const Block& blk : blocks_) {
+      if (sx1 <= blk.x0 || sx0 >= blk.x1 || sy1 <= blk.y0 || sy0 >= blk.y1) continue;
+      const Polygon2& p = blk.v;
       double t0 = 0.0, t1 = 1.0;
       bool outside = false;
       for (size_t k = 0; k < p.size() && !outside; ++k) {
-        const Eigen::Vector2d e = p[(k + 1) % p.size()] - p[k];
-        const double en = e.norm();
+        const Eigen::Vector2d& e = blk.e[k];
         // Inside means Cross(e, x - p_k) > eps * |e|; along the segment: num + t * den > 0.
-        const double num = Cross2(e, a - p[k]) - 1e-9 * en, den = Cross2(e, d);
+        const double num = Cross2(e, a - p[k]) - 1e-9 * blk.en[k], den = Cross2(e, d);
         if (std::abs(den) < 1e-15) {
           if (num <= 0) outside = true;
         } else if (den > 0) {
@@ -676,25 +813,162 @@ class GoalHeuristic {
     }
     return true;
   }
-  double Geodesic(const Eigen::Vector2d& x, size_t i) const {
-    if (InsideAny(x)) return 0.0;  // an unchecked pose inside an obstacle: no information
-    const Eigen::Vector2d& t = targets_[i];
-    if (Visible(x, t)) return (x - t).norm();
-    double best = kInf;
-    for (size_t k = 0; k < verts_.size(); ++k) {
-      const double via = (x - verts_[k]).norm() + geo_[i][k];
-      if (via < best && Visible(x, verts_[k])) best = via;
-    }
-    return std::isfinite(best) ? best : (x - t).norm();
-  }
 
   double tol_ = 0.15, rho_ = 1.0, end_radius_ = 0.0;
   std::vector<Eigen::Vector2d> targets_;
   std::vector<double> tail_;
-  std::vector<Polygon2> blocks_;
+  std::vector<Block> blocks_;
   Polygon2 verts_;
   std::vector<bool> usable_;
   std::vector<std::vector<double>> geo_;
+};
+
+// The search's own lower bounds (tighter than h_T, and still below every completion's score), from a
+// relaxation that keeps only how far the swing foot travels per primitive. After primitive j, the swing
+// foot stands at pl_j^-1 in the stance frame (pl_j: where j puts a foot), so the next primitive j' moves it
+// by exactly t(sigma, j, j') = |pl_j'(sigma) - pl_j(-sigma)^-1|, sigma being the side of the foot that swings
+// next (a turn is a plain yaw for both feet, so the sides differ). Per robot and grid step delta:
+//   H(sigma, j, n): least cost of one or more steps after j whose travel adds up to at least n delta,
+//   H(n) = min_j' k_j' + H(sigma', j', m), m = min(n - 1, floor(n - t / delta)), H(m <= 0) = 0;
+// by induction H(n) <= the true least cost for travel n delta, and H is non-decreasing in n.
+// Per call (they depend on rho and the horizon), for exactly r more steps:
+//   K(sigma, j, r): least cost; E(sigma, j, r): least sum of k - rho t; T(sigma, j, r): most travel (<= r steps).
+struct TravelTables {
+  int P = 0, N = 0;
+  double delta = 0.01;
+  std::vector<std::vector<int>> succ;  // per primitive: the primitives that may follow it
+  std::vector<double> trav;            // [(sigma * P + j) * P + j']
+  std::vector<double> H;               // [(sigma * P + j) * (N + 1) + n]
+  std::vector<double> kmin;            // [sigma * P + j]: the cheapest next step
+
+  double Trav(int sigma, int j, int jn) const {
+    return trav[(static_cast<size_t>(sigma) * static_cast<size_t>(P) + static_cast<size_t>(j)) * static_cast<size_t>(P) + static_cast<size_t>(jn)];
+  }
+  // Least cost of one or more steps after j with total travel >= X.
+  double CostFor(int sigma, int j, double X) const {
+    const double n = std::floor(X / delta - 1e-9);
+    const size_t row = static_cast<size_t>(sigma * P + j);
+    if (n < 1) return kmin[row];
+    const size_t k = static_cast<size_t>(std::min<double>(n, N));
+    return H[row * static_cast<size_t>(N + 1) + k];
+  }
+};
+
+// The tables of one robot; built once per robot and grid (calls of a run share them).
+std::shared_ptr<const TravelTables> BuildTravelTables(const RobotModel& r, const PrimitiveGraph& graph, double delta,
+                                                      int cells) {
+  auto tb = std::make_shared<TravelTables>();
+  const int P = static_cast<int>(r.primitives.size());
+  tb->P = P, tb->N = cells, tb->delta = delta;
+  tb->succ.resize(static_cast<size_t>(P));
+  for (int j = 0; j < P; ++j) tb->succ[static_cast<size_t>(j)] = graph.Successors(r.primitives[static_cast<size_t>(j)].length);
+  tb->trav.assign(static_cast<size_t>(2 * P * P), 0.0);
+  for (int sigma = 0; sigma < 2; ++sigma) {
+    const double side = sigma == 0 ? 1.0 : -1.0;  // sigma 0: the left foot swings next
+    for (int j = 0; j < P; ++j) {
+      const Primitive& pj = r.primitives[static_cast<size_t>(j)];
+      const Pose2 placed{pj.length, -side * (r.stance_width + pj.lateral), pj.turn};
+      const Eigen::Vector2d swing = placed.Inverse().p();
+      for (int jn = 0; jn < P; ++jn) {
+        const Primitive& pn = r.primitives[static_cast<size_t>(jn)];
+        const Eigen::Vector2d to(pn.length, side * (r.stance_width + pn.lateral));
+        tb->trav[(static_cast<size_t>(sigma * P + j)) * static_cast<size_t>(P) + static_cast<size_t>(jn)] = (to - swing).norm();
+      }
+    }
+  }
+  const size_t stride = static_cast<size_t>(cells + 1);
+  tb->H.assign(static_cast<size_t>(2 * P) * stride, 0.0);
+  tb->kmin.assign(static_cast<size_t>(2 * P), kInf);
+  for (int sigma = 0; sigma < 2; ++sigma)
+    for (int j = 0; j < P; ++j)
+      for (int jn : tb->succ[static_cast<size_t>(j)])
+        tb->kmin[static_cast<size_t>(sigma * P + j)] =
+            std::min(tb->kmin[static_cast<size_t>(sigma * P + j)], r.primitives[static_cast<size_t>(jn)].cost);
+  for (int n = 1; n <= cells; ++n)
+    for (int sigma = 0; sigma < 2; ++sigma)
+      for (int j = 0; j < P; ++j) {
+        double best = kInf;
+        for (int jn : tb->succ[static_cast<size_t>(j)]) {
+          const double t = tb->Trav(sigma, j, jn);
+          const int m = std::min(n - 1, static_cast<int>(std::floor(n - t / delta - 1e-9)));
+          const double rest = m <= 0 ? 0.0 : tb->H[static_cast<size_t>((1 - sigma) * P + jn) * stride + static_cast<size_t>(m)];
+          best = std::min(best, r.primitives[static_cast<size_t>(jn)].cost + rest);
+        }
+        tb->H[static_cast<size_t>(sigma * P + j) * stride + static_cast<size_t>(n)] = best;
+      }
+  return tb;
+}
+
+std::shared_ptr<const TravelTables> TravelTablesFor(const RobotModel& r, const PrimitiveGraph& graph, double delta,
+                                                    int cells) {
+  std::vector<double> key{r.stance_width, r.limits.max_length_change, delta};
+  for (const Primitive& p : r.primitives) key.insert(key.end(), {p.length, p.lateral, p.turn, p.cost});
+  static std::mutex mutex;
+  static std::vector<std::pair<std::vector<double>, std::shared_ptr<const TravelTables>>> cache;  // most recent last
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    for (size_t i = 0; i < cache.size(); ++i)
+      if (cache[i].first == key && cache[i].second->N >= cells) {
+        auto hit = cache[i];
+        cache.erase(cache.begin() + static_cast<long>(i));
+        cache.push_back(hit);
+        return hit.second;
+      }
+  }
+  auto tb = BuildTravelTables(r, graph, delta, cells);
+  std::lock_guard<std::mutex> lock(mutex);
+  for (size_t i = 0; i < cache.size(); ++i)
+    if (cache[i].first == key) {
+      cache.erase(cache.begin() + static_cast<long>(i));
+      break;
+    }
+  if (cache.size() >= 8) cache.erase(cache.begin());
+  cache.emplace_back(std::move(key), tb);
+  return tb;
+}
+
+// The search heuristic h_S >= h_T for a non-terminal state reached by primitive j, r >= 1 steps before the
+// horizon. Its completions either reach the goal in at most r steps, with total travel >= X (the feet and
+// the midpoint must get there; X_feet as in h_T), costing at least A = H(X), or none when X > T(r); or
+// are cut at the horizon after exactly r steps with score sum k + h_T(end) >= sum k + rho X_mid(end)
+// >= rho X_mid + sum(k - rho t) (X_mid falls by at most the travel, and does not fall when a waypoint is
+// reached), so at least B = max(K(r), rho X_mid + E(r)). h_S = max(h_T, min(A, B)).
+class SearchBound {
+ public:
+  SearchBound(const TravelTables& tb, const RobotModel& r, double rho, int horizon) : tb_(tb), rho_(rho), R_(horizon) {
+    const int P = tb.P;
+    const size_t stride = static_cast<size_t>(R_ + 1);
+    K_.assign(static_cast<size_t>(2 * P) * stride, 0.0);
+    E_.assign(K_.size(), 0.0);
+    T_.assign(K_.size(), 0.0);
+    for (int n = 1; n <= R_; ++n)
+      for (int sigma = 0; sigma < 2; ++sigma)
+        for (int j = 0; j < P; ++j) {
+          double k = kInf, e = kInf, t = -kInf;
+          for (int jn : tb.succ[static_cast<size_t>(j)]) {
+            const size_t prev = static_cast<size_t>((1 - sigma) * P + jn) * stride + static_cast<size_t>(n - 1);
+            const double c = r.primitives[static_cast<size_t>(jn)].cost, tr = tb.Trav(sigma, j, jn);
+            k = std::min(k, c + K_[prev]);
+            e = std::min(e, c - rho * tr + E_[prev]);
+            t = std::max(t, tr + T_[prev]);
+          }
+          const size_t at = static_cast<size_t>(sigma * P + j) * stride + static_cast<size_t>(n);
+          K_[at] = k, E_[at] = e;
+          T_[at] = std::max(t, T_[at - 1]);  // at most n steps
+        }
+  }
+  double operator()(int sigma, int j, double X, double X_mid, int r) const {
+    const size_t at = static_cast<size_t>(sigma * tb_.P + j) * static_cast<size_t>(R_ + 1) + static_cast<size_t>(r);
+    const double a = X > T_[at] + 1e-9 ? kInf : tb_.CostFor(sigma, j, X);
+    const double b = std::max(K_[at], rho_ * X_mid + E_[at]);
+    return std::max(rho_ * X, std::min(a, b));
+  }
+
+ private:
+  const TravelTables& tb_;
+  double rho_;
+  int R_;
+  std::vector<double> K_, E_, T_;
 };
 
 struct GoalNode {
@@ -703,6 +977,8 @@ struct GoalNode {
   int prim = -1;
   double g = 0.0;
   double apex = 0.0;
+  double geo_stance = 0.0, geo_swing = 0.0;  // the feet's geodesics to s.target (when usable)
+  double h_terminal = 0.0;                   // h_T(s)
 };
 
 std::vector<PlannedStep> PathTo(const std::vector<GoalNode>& nodes, int i, const RobotModel& r) {
@@ -716,13 +992,15 @@ std::vector<PlannedStep> PathTo(const std::vector<GoalNode>& nodes, int i, const
   return out;
 }
 
-// The child state (unchecked) a primitive leads to.
-State Child(const Expander& ex, const State& s, const Primitive& p, const Problem& pb, double tol) {
+// The child state (unchecked) a primitive leads to; c, sn: cosine and sine of the stance yaw.
+State Child(const State& s, int prim, const Pose2& target, const Problem& pb, double tol) {
+  const Primitive& p = pb.active->primitives[static_cast<size_t>(prim)];
   State c = s;
   c.swing = s.stance;
-  c.stance.pose = ex.Target(s, p);
+  c.stance.pose = target;
   c.stance_foot = Other(s.stance_foot);
   c.last_length = p.length;
+  c.last_prim = prim;
   c.depth = s.depth + 1;
   c.target = AdvanceTargets(c, s.target, pb.targets, tol);
   return c;
@@ -750,7 +1028,7 @@ class ClosedSet {
     double g;
     int depth, next;
   };
-  std::unordered_map<Key, int, KeyHash> head_;
+  std::unordered_map<Key, int, QKeyHash> head_;
   std::vector<Entry> entries_;
 };
 
@@ -760,8 +1038,13 @@ Key GoalKey(const State& s, double q) {
               static_cast<long long>(s.stance_foot == Foot::kLeft), s.target}};
 }
 
+int SwingSide(const State& s) { return Other(s.stance_foot) == Foot::kLeft ? 0 : 1; }
+
 // Weighted A* passes with decreasing weights (anytime, like ARA*): each pass orders by g + w h and
 // prunes by the incumbent's cost with the admissible g + h; the pass with w = 1 proves the optimum.
+// Heuristics are evaluated lazily: a child enters the open list with a cheap lower bound (exact X_mid,
+// and the geodesic of its new stance foot bounded by its parent's swing foot geodesic minus the travel);
+// when it comes out, its exact bound is computed and, if that is larger, it goes back in.
 PlanResult PlanGoal(Problem& pb, const PlanRequest& req, Deadline& dl) {
   PlanResult res;
   RefusalKeeper refusals;
@@ -774,12 +1057,39 @@ PlanResult PlanGoal(Problem& pb, const PlanRequest& req, Deadline& dl) {
     return res;
   }
   const GoalHeuristic h(pb, req.goal_tolerance);
-  Expander ex(r, *pb.checker, o, true);
+  const double rho = h.rho();
   const int n_targets = static_cast<int>(pb.targets.size());
+  const double tol = req.goal_tolerance;
+  auto exact = [&](GoalNode& n, const GoalNode* parent) {  // geodesics and h_T of a node
+    const State& s = n.s;
+    if (s.target >= n_targets) {
+      n.h_terminal = 0.0;
+      return;
+    }
+    const size_t ti = static_cast<size_t>(s.target);
+    double feet = 0.0;
+    if (h.FeetUsable(s.target)) {
+      n.geo_stance = h.Geodesic(s.stance.pose.p(), ti);
+      n.geo_swing = parent != nullptr && parent->s.target == s.target ? parent->geo_stance
+                                                                         : h.Geodesic(s.swing.pose.p(), ti);
+      feet = h.FeetTravel(n.geo_stance, n.geo_swing, ti);
+    }
+    n.h_terminal = rho * std::max(h.MidTravel(s), feet);
+  };
+  GoalNode root_node{pb.root, -1, -1, 0.0, 0.0};
+  exact(root_node, nullptr);
+  // Grid cells for the travel tables: enough for the root's travel with room to wander.
+  const double x_root = rho > 0 ? root_node.h_terminal / rho : 0.0;
+  const int cells = std::clamp(static_cast<int>(std::ceil(1.5 * x_root / o.heuristic_grid)) + 16, 16,
+                               o.heuristic_max_cells);
+  const std::shared_ptr<const TravelTables> tables = TravelTablesFor(r, pb.graph, o.heuristic_grid, cells);
+  const SearchBound bound(*tables, r, rho, o.horizon_steps);
+  Expander ex(r, *pb.checker, o, true);
   struct Pending {
     int parent;  // index into expanded
     int prim;
     double g;
+    int exact;   // index into exact_nodes once its bound is exact, else -1
   };
   struct Open {
     double key, g, f;
@@ -787,30 +1097,48 @@ PlanResult PlanGoal(Problem& pb, const PlanRequest& req, Deadline& dl) {
     bool operator<(const Open& b) const { return key > b.key || (key == b.key && g < b.g); }  // min key, deeper
   };
   std::vector<Pending> pending;
-  std::vector<GoalNode> expanded;
+  std::vector<GoalNode> expanded, exact_nodes;
   ClosedSet closed;
   double best_cost = kInf;
-  bool best_reaches = false, aborted = false, proven = false;
+  bool best_reaches = false, aborted = false;
   std::vector<PlannedStep> best_steps, partial_steps;
   double partial_cost = 0.0;
   for (double w : o.heuristic_weights) {
-    pending.clear(), expanded.clear(), closed.Clear();
+    pending.clear(), expanded.clear(), exact_nodes.clear(), closed.Clear();
     std::priority_queue<Open> open;
     int best_partial = -1;
     double best_partial_h = kInf;
     auto expand = [&](int ei) {
-      const State parent = expanded[static_cast<size_t>(ei)].s;
-      const double g0 = expanded[static_cast<size_t>(ei)].g;
-      for (int i : pb.graph.Successors(parent.last_length)) {
+      const GoalNode& parent = expanded[static_cast<size_t>(ei)];
+      const State& ps = parent.s;
+      const double c = std::cos(ps.stance.pose.yaw), sn = std::sin(ps.stance.pose.yaw);
+      const double side = SideOf(Other(ps.stance_foot));
+      const bool feet = ps.target < n_targets && h.FeetUsable(ps.target);
+      for (int i : pb.graph.Successors(ps.last_length)) {
         const Primitive& p = r.primitives[static_cast<size_t>(i)];
-        const State c = Child(ex, parent, p, pb, req.goal_tolerance);
-        const double g = g0 + p.cost, hv = h(c), f = g + hv;
+        const Pose2 t = Place(ps.stance.pose, c, sn, p, side, r.stance_width);
+        const State ch = Child(ps, i, t, pb, tol);
+        const double g = parent.g + p.cost;
+        double hv = 0.0;
+        if (ch.target < n_targets) {
+          const double x_mid = h.MidTravel(ch);
+          double x = x_mid;
+          if (feet && ch.target == ps.target) {
+            // G(new stance) >= G(old swing) - travel: a feasible swing's straight path enters no block.
+            const double travel = (t.p() - ps.swing.pose.p()).norm();
+            x = std::max(x, h.FeetTravel(std::max(0.0, parent.geo_swing - travel), parent.geo_stance,
+                                         static_cast<size_t>(ch.target)));
+          }
+          hv = ch.depth >= o.horizon_steps ? rho * x
+                                           : bound(SwingSide(ch), i, x, x_mid, o.horizon_steps - ch.depth);
+        }
+        const double f = g + hv;
         if (f >= best_cost - 1e-12) continue;  // cannot beat the incumbent
-        pending.push_back({ei, i, g});
+        pending.push_back({ei, i, g, ch.target >= n_targets ? -2 : -1});  // -2: at the goal, h = 0 is exact
         open.push({g + w * hv, g, f, static_cast<int>(pending.size() - 1)});
       }
     };
-    expanded.push_back({pb.root, -1, -1, 0.0, 0.0});
+    expanded.push_back(root_node);
     closed.Add(GoalKey(pb.root, o.key_quantum), 0.0, 0);
     expand(0);
     int found = -1;
@@ -824,24 +1152,43 @@ PlanResult PlanGoal(Problem& pb, const PlanRequest& req, Deadline& dl) {
       open.pop();
       if (top.f >= best_cost - 1e-12) continue;
       const Pending pd = pending[static_cast<size_t>(top.pending)];
-      const State& par = expanded[static_cast<size_t>(pd.parent)].s;
-      State c = Child(ex, par, r.primitives[static_cast<size_t>(pd.prim)], pb, req.goal_tolerance);
-      const Key k = GoalKey(c, o.key_quantum);
-      if (closed.Dominated(k, pd.g, c.depth)) continue;
-      Expander::Edge e = ex.Apply(par, pd.prim);  // lazy: checked only when taken from the open list
+      const GoalNode& par = expanded[static_cast<size_t>(pd.parent)];
+      const Primitive& p = r.primitives[static_cast<size_t>(pd.prim)];
+      const Pose2 t = ex.Target(par.s, p);
+      GoalNode node{Child(par.s, pd.prim, t, pb, tol), pd.parent, pd.prim, pd.g, 0.0};
+      const Key k = GoalKey(node.s, o.key_quantum);
+      if (closed.Dominated(k, pd.g, node.s.depth)) continue;
+      const bool terminal = node.s.target >= n_targets || node.s.depth >= o.horizon_steps;
+      double hv = top.f - top.g;
+      if (pd.exact == -1) {  // make the bound exact; back into the open list if it grew
+        exact(node, &par);
+        const double x = node.h_terminal / rho;
+        hv = terminal ? node.h_terminal
+                      : bound(SwingSide(node.s), pd.prim, x, h.MidTravel(node.s), o.horizon_steps - node.s.depth);
+        if (pd.g + hv > top.f + 1e-12) {
+          if (pd.g + hv >= best_cost - 1e-12) continue;
+          exact_nodes.push_back(node);
+          pending.push_back({pd.parent, pd.prim, pd.g, static_cast<int>(exact_nodes.size() - 1)});
+          open.push({pd.g + w * hv, pd.g, pd.g + hv, static_cast<int>(pending.size() - 1)});
+          continue;
+        }
+      } else if (pd.exact >= 0) {
+        node = exact_nodes[static_cast<size_t>(pd.exact)];
+      }
+      Expander::Edge e = ex.Apply(par.s, pd.prim, &t);  // lazy: checked only when taken from the open list
       if (!e.ok) {
-        refusals.Offer(e.refusal, -h(par));
+        refusals.Offer(*e.refusal, p.name, -par.h_terminal);
         continue;
       }
-      c.stance = e.child.stance;
-      closed.Add(k, pd.g, c.depth);
-      expanded.push_back({c, pd.parent, pd.prim, pd.g, e.apex_z});
+      node.s.stance = e.child.stance;
+      node.apex = e.apex_z;
+      closed.Add(k, pd.g, node.s.depth);
+      expanded.push_back(node);
       const int ei = static_cast<int>(expanded.size() - 1);
-      const double hv = top.f - top.g;
-      if (hv < best_partial_h) best_partial_h = hv, best_partial = ei;
-      if (c.target >= n_targets || c.depth >= o.horizon_steps) {
+      if (node.h_terminal < best_partial_h) best_partial_h = node.h_terminal, best_partial = ei;
+      if (terminal) {
         found = ei;
-        found_f = top.f;
+        found_f = pd.g + hv;
         break;
       }
       ++res.nodes_expanded;
@@ -859,12 +1206,10 @@ PlanResult PlanGoal(Problem& pb, const PlanRequest& req, Deadline& dl) {
       }
       break;
     }
-    if (w <= 1.0) proven = true;
   }
   res.edges_checked = ex.checks();
   if (!best_steps.empty()) {
-    res.status = aborted || !proven ? (aborted ? PlanResult::Status::kDeadline : PlanResult::Status::kFound)
-                                    : PlanResult::Status::kFound;
+    res.status = aborted ? PlanResult::Status::kDeadline : PlanResult::Status::kFound;
     res.steps = best_steps;
     res.cost = best_cost;
     res.reaches_target = best_reaches;
@@ -909,7 +1254,7 @@ PlanResult PlanGoalExhaustive(Problem& pb, const PlanRequest& req) {
       if (std::abs(p.length - cur.s.last_length) > r.limits.max_length_change + 1e-9) continue;
       Expander::Edge e = ex.Apply(cur.s, static_cast<int>(i));
       if (!e.ok) {
-        refusals.Offer(e.refusal, -h(cur.s));
+        refusals.Offer(*e.refusal, p.name, -h(cur.s));
         continue;
       }
       State c = e.child;
@@ -952,6 +1297,20 @@ PlanResult Run(const PlanRequest& req, const RobotModel& robot, const PlannerOpt
     return res;
   }
   Problem pb(req, robot, options);
+  // A current foot inside an obstacle: the map contradicts where the robot stands. No step can be checked
+  // from there (every swing would start in contact), so it stands and names the obstacle; the next call,
+  // with a corrected map, plans again.
+  for (const auto& [foot, which] : {std::pair{&pb.root.stance, Name(req.stance)}, std::pair{&pb.root.swing, Name(Other(req.stance))}}) {
+    const int i = pb.checker->InsideSolid(*foot, options.inside_tolerance);
+    if (i < 0) continue;
+    const StepChecker::Solid& s = pb.checker->solids()[static_cast<size_t>(i)];
+    res.status = PlanResult::Status::kBlocked;
+    res.refusal = {RefusalKind::kStance, s.id, "",
+                   std::string("the current ") + which + " foot stands inside obstacle " + std::to_string(s.id) +
+                       " (the map contradicts the feet)"};
+    res.planning_ms = MsSince(t0);
+    return res;
+  }
   Deadline dl{t0, req.deadline_ms, std::max(1, options.deadline_check_interval)};
   res = body(pb, dl);
   res.planning_ms = MsSince(t0);
@@ -984,6 +1343,10 @@ std::string PlannerOptions::Validate() const {
   if (!(key_quantum > 0) || key_quantum > 1e-3) return "planner: key_quantum must be in (0, 1e-3]";
   if (!(ratio_tolerance >= 0)) return "planner: ratio_tolerance must be >= 0";
   if (max_ratio_iterations < 1) return "planner: max_ratio_iterations must be >= 1";
+  if (!(heuristic_grid >= 1e-4) || heuristic_grid > 0.1) return "planner: heuristic_grid must be in [1e-4, 0.1] m";
+  if (heuristic_max_cells < 16 || heuristic_max_cells > 100000)
+    return "planner: heuristic_max_cells must be in [16, 100000]";
+  if (!(inside_tolerance >= 0) || inside_tolerance > 0.05) return "planner: inside_tolerance must be in [0, 0.05] m";
   if (heuristic_weights.empty()) return "planner: heuristic_weights must not be empty";
   for (size_t i = 0; i < heuristic_weights.size(); ++i) {
     if (!(heuristic_weights[i] >= 1.0) || !std::isfinite(heuristic_weights[i]))

@@ -31,6 +31,12 @@ struct PlannerOptions {
   // Goal search: weighted A* passes (anytime, like ARA*); each weight >= 1, non-increasing. A last weight
   // of 1 proves the optimum; a deadline returns the best sequence of the passes completed so far.
   std::vector<double> heuristic_weights = {1.5, 1.0};
+  // Goal search: the travel tables behind its lower bound (they are per robot, shared by the calls).
+  double heuristic_grid = 0.01;          // m, travel grid step (a finer grid is tighter and slower to build)
+  int heuristic_max_cells = 4000;        // grid cells at most (beyond them the bound stays admissible, flat)
+  // A current foot overlapping an obstacle by more than this (m, in the plane and in height) stands
+  // inside it: the call returns kBlocked naming it.
+  double inside_tolerance = 0.002;
   std::string Validate() const;
 };
 

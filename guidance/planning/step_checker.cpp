@@ -1,6 +1,8 @@
 #include "guidance/planning/step_checker.h"
 
 #include <algorithm>
+#include <array>
+#include <limits>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -10,8 +12,94 @@ namespace {
 
 double Cross(const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return a.x() * b.y() - a.y() * b.x(); }
 
-Polygon2 FootCorners(const Pose2& p, const FootGeometry& foot) {
-  return RectangleCorners(p.p(), p.yaw, foot.length, foot.width);
+using V2 = Eigen::Vector2d;
+
+// A convex polygon of at most 8 vertices on the stack (the inner loops allocate nothing).
+struct SmallPoly {
+  std::array<V2, 8> v;
+  size_t n = 0;
+  double x0 = 0, x1 = 0, y0 = 0, y1 = 0;  // bounds
+  void Bounds() {
+    x0 = y0 = std::numeric_limits<double>::infinity();
+    x1 = y1 = -x0;
+    for (size_t i = 0; i < n; ++i)
+      x0 = std::min(x0, v[i].x()), x1 = std::max(x1, v[i].x()), y0 = std::min(y0, v[i].y()), y1 = std::max(y1, v[i].y());
+  }
+};
+
+// The same corners as RectangleCorners (counter-clockwise).
+SmallPoly Rect(const V2& centre, double yaw, double length, double width) {
+  const V2 ex(std::cos(yaw), std::sin(yaw));
+  const V2 ey(-ex.y(), ex.x());
+  const double hl = 0.5 * length, hw = 0.5 * width;
+  SmallPoly p;
+  p.n = 4;
+  p.v = {centre - hl * ex - hw * ey, centre + hl * ex - hw * ey, centre + hl * ex + hw * ey, centre - hl * ex + hw * ey};
+  p.Bounds();
+  return p;
+}
+
+SmallPoly FootRect(const Pose2& p, const FootGeometry& foot) { return Rect(p.p(), p.yaw, foot.length, foot.width); }
+
+double SignedAreaN(const V2* p, size_t n) {
+  double a = 0;
+  for (size_t i = 0; i < n; ++i) a += Cross(p[i], p[(i + 1) % n]);
+  return 0.5 * a;
+}
+
+// Separating axis test over the edges of both (touching counts as overlap), as ConvexOverlap.
+bool OverlapN(const V2* a, size_t na, const V2* b, size_t nb) {
+  auto separated = [](const V2* p, size_t n, const V2* q, size_t m) {
+    const double orient = SignedAreaN(p, n) >= 0 ? 1.0 : -1.0;
+    for (size_t i = 0; i < n; ++i) {
+      const V2 e = p[(i + 1) % n] - p[i];
+      bool all_out = true;
+      for (size_t j = 0; j < m; ++j)
+        if (orient * Cross(e, q[j] - p[i]) >= 0) {
+          all_out = false;
+          break;
+        }
+      if (all_out) return true;
+    }
+    return false;
+  };
+  return !separated(a, na, b, nb) && !separated(b, nb, a, na);
+}
+
+// Bounds apart by more than a hair: the polygons cannot overlap (and the exact test agrees).
+bool BoundsApart(const SmallPoly& p, const StepChecker::Solid& s) {
+  constexpr double kHair = 1e-9;
+  return p.x1 < s.ax0 - kHair || p.x0 > s.ax1 + kHair || p.y1 < s.ay0 - kHair || p.y0 > s.ay1 + kHair;
+}
+
+bool Touches(const SmallPoly& p, const StepChecker::Solid& s) {
+  return !BoundsApart(p, s) && OverlapN(p.v.data(), p.n, s.enlarged.data(), s.enlarged.size());
+}
+
+// Andrew's monotone chain (counter-clockwise) of two rectangles' corners, as ConvexHull.
+SmallPoly HullOf(const SmallPoly& a, const SmallPoly& b) {
+  std::array<V2, 16> pts;
+  size_t m = 0;
+  for (size_t i = 0; i < a.n && i < 8; ++i) pts[m++] = a.v[i];
+  for (size_t i = 0; i < b.n && i < 8; ++i) pts[m++] = b.v[i];
+  std::sort(pts.begin(), pts.begin() + static_cast<long>(m), [](const V2& p, const V2& q) {
+    return p.x() < q.x() || (p.x() == q.x() && p.y() < q.y());
+  });
+  std::array<V2, 34> h;
+  size_t k = 0;
+  for (size_t i = 0; i < m; ++i) {
+    while (k >= 2 && Cross(h[k - 1] - h[k - 2], pts[i] - h[k - 2]) <= 0) --k;
+    h[k++] = pts[i];
+  }
+  for (size_t i = m - 1, t = k + 1; i > 0; --i) {
+    while (k >= t && Cross(h[k - 1] - h[k - 2], pts[i - 1] - h[k - 2]) <= 0) --k;
+    h[k++] = pts[i - 1];
+  }
+  SmallPoly out;
+  out.n = std::min<size_t>(k - 1, 8);
+  for (size_t i = 0; i < out.n; ++i) out.v[i] = h[i];
+  out.Bounds();
+  return out;
 }
 
 // Corners of an extent [xmin, xmax] x [ymin, ymax] given in `frame`, counter-clockwise.
@@ -49,6 +137,7 @@ std::string CheckOptions::Validate() const {
   if (!(max_sweep_yaw_step > 0) || !std::isfinite(max_sweep_yaw_step)) return "planner: max_sweep_yaw_step must be > 0 rad";
   if (bad(limit_tolerance)) return "planner: limit_tolerance must be >= 0 m";
   if (!(bullet_margin > 0) || bullet_margin > 0.01) return "planner: bullet_margin must be in (0, 0.01] m";
+  if (!(prefilter_slack >= 0.002) || prefilter_slack > 0.1) return "planner: prefilter_slack must be in [0.002, 0.1] m";
   return {};
 }
 
@@ -139,6 +228,11 @@ StepChecker::StepChecker(const std::vector<Obstacle>& obstacles, const Polygon2&
       s.length_along = std::min(o.length, o.width);
       s.grow = grow;
       s.enlarged = ExtentCorners(o.pose, s.exmin, s.exmax, s.eymin, s.eymax);
+      s.ax0 = s.ay0 = std::numeric_limits<double>::infinity();
+      s.ax1 = s.ay1 = -s.ax0;
+      for (const auto& c : s.enlarged)
+        s.ax0 = std::min(s.ax0, c.x()), s.ax1 = std::max(s.ax1, c.x()), s.ay0 = std::min(s.ay0, c.y()),
+        s.ay1 = std::max(s.ay1, c.y());
       CollisionBox b;
       b.id = o.id;
       b.part = part;
@@ -169,7 +263,7 @@ StepChecker::StepChecker(const std::vector<Obstacle>& obstacles, const Polygon2&
       add(0, -hl, hl, -hw, hw, o.z + o.height, o.z + o.height + options.k_sigma * o.sigma_size);
     }
   }
-  world_ = std::make_unique<CollisionWorld>(boxes, options.bullet_margin);
+  world_ = std::make_unique<CollisionWorld>(boxes, options.bullet_margin, options.prefilter_slack);
 }
 
 Foothold StepChecker::SurfaceAt(const Pose2& pose) const {
@@ -183,13 +277,26 @@ Foothold StepChecker::SurfaceAt(const Pose2& pose) const {
   return f;
 }
 
+int StepChecker::InsideSolid(const Foothold& f, double tolerance) const {
+  // Shrunk by the tolerance too: a foot that only touches a face is not inside.
+  const SmallPoly foot = Rect(f.pose.p(), f.pose.yaw, std::max(robot_.foot.length - 2 * tolerance, 1e-6),
+                              std::max(robot_.foot.width - 2 * tolerance, 1e-6));
+  for (size_t i = 0; i < solids_.size(); ++i) {
+    const Solid& s = solids_[i];
+    if (s.z_top <= f.z + tolerance || BoundsApart(foot, s)) continue;
+    const Polygon2 raw = ExtentCorners(s.frame, s.xmin, s.xmax, s.ymin, s.ymax);
+    if (OverlapN(foot.v.data(), foot.n, raw.data(), raw.size())) return static_cast<int>(i);
+  }
+  return -1;
+}
+
 StanceResult StepChecker::CheckStance(const Pose2& pose) const {
   StanceResult r;
   r.foothold = {pose, floor_z_, -1};
-  const Polygon2 foot = FootCorners(pose, robot_.foot);
+  const SmallPoly foot = FootRect(pose, robot_.foot);
   if (area_F_.size() >= 3) {
-    for (const auto& c : foot)
-      if (!PointInPolygon(area_F_, c) || DistanceToBoundary(area_F_, c) < options_.area_margin) {
+    for (size_t i = 0; i < foot.n; ++i)
+      if (const V2& c = foot.v[i]; !PointInPolygon(area_F_, c) || DistanceToBoundary(area_F_, c) < options_.area_margin) {
         r.refusal = {RefusalKind::kArea, -1, "", "foot outside the walking area (margin " + Fmt(options_.area_margin) + " m)"};
         return r;
       }
@@ -197,7 +304,7 @@ StanceResult StepChecker::CheckStance(const Pose2& pose) const {
   // The highest staircase block whose enlarged footprint the foot touches is its only possible support.
   const Solid* support = nullptr;
   for (const Solid& s : solids_) {
-    if (!ConvexOverlap(foot, s.enlarged)) continue;
+    if (!Touches(foot, s)) continue;
     if (s.cls != ObstacleClass::kStairs) {
       r.refusal = {RefusalKind::kStance, s.id, "", "foot on obstacle " + std::to_string(s.id) + " or its margin"};
       return r;
@@ -212,8 +319,8 @@ StanceResult StepChecker::CheckStance(const Pose2& pose) const {
     // Fully on this tread: inside the block shrunk by the support margin (never straddling a riser).
     const double m = options_.support_margin + support->grow;
     const Pose2 inv = support->frame.Inverse();
-    for (const auto& c : foot) {
-      const Eigen::Vector2d q = inv.Apply(c);
+    for (size_t i = 0; i < foot.n; ++i) {
+      const Eigen::Vector2d q = inv.Apply(foot.v[i]);
       if (q.x() < support->xmin + m || q.x() > support->xmax - m || q.y() < support->ymin + m ||
           q.y() > support->ymax - m) {
         r.refusal = {RefusalKind::kStance, support->id, "",
@@ -237,13 +344,10 @@ SwingResult StepChecker::CheckSwing(const Foothold& from, const Foothold& to, do
     r.refusal = {RefusalKind::kLimit, -1, "", "rise " + Fmt(rise) + " m over max_rise " + Fmt(lim.max_rise) + " m"};
     return r;
   }
-  Polygon2 pts = FootCorners(from.pose, robot_.foot);
-  const Polygon2 b = FootCorners(to.pose, robot_.foot);
-  pts.insert(pts.end(), b.begin(), b.end());
-  const Polygon2 corridor = ConvexHull(pts);
+  const SmallPoly corridor = HullOf(FootRect(from.pose, robot_.foot), FootRect(to.pose, robot_.foot));
   if (area_F_.size() >= 3) {
-    for (const auto& c : corridor)
-      if (!PointInPolygon(area_F_, c)) {
+    for (size_t i = 0; i < corridor.n; ++i)
+      if (!PointInPolygon(area_F_, corridor.v[i])) {
         r.refusal = {RefusalKind::kArea, -1, "", "swing leaves the walking area"};
         return r;
       }
@@ -252,7 +356,7 @@ SwingResult StepChecker::CheckSwing(const Foothold& from, const Foothold& to, do
   const double ground = std::max(from.z, to.z);
   double top = ground;
   for (const Solid& s : solids_) {
-    if (!ConvexOverlap(corridor, s.enlarged)) continue;
+    if (!Touches(corridor, s)) continue;
     if (s.cls == ObstacleClass::kStepOver) {
       const double h = s.z_top - s.z_base;
       if (h > lim.max_step_over_height + options_.limit_tolerance ||
@@ -281,11 +385,9 @@ SwingResult StepChecker::CheckSwing(const Foothold& from, const Foothold& to, do
   if (!solids_.empty()) {
     const double sagitta = 0.5 * std::hypot(robot_.foot.length, robot_.foot.width) * (1 - std::cos(0.5 * dyaw));
     const double g2 = 2 * (grow + sagitta) + 1e-6;
-    Polygon2 gp = RectangleCorners(from.pose.p(), from.pose.yaw, robot_.foot.length + g2, robot_.foot.width + g2);
-    const Polygon2 gb = RectangleCorners(to.pose.p(), to.pose.yaw, robot_.foot.length + g2, robot_.foot.width + g2);
-    gp.insert(gp.end(), gb.begin(), gb.end());
-    const Polygon2 hull = ConvexHull(gp);
-    for (const Solid& s : solids_) near = near || ConvexOverlap(hull, s.enlarged);
+    const SmallPoly hull = HullOf(Rect(from.pose.p(), from.pose.yaw, robot_.foot.length + g2, robot_.foot.width + g2),
+                                  Rect(to.pose.p(), to.pose.yaw, robot_.foot.length + g2, robot_.foot.width + g2));
+    for (const Solid& s : solids_) near = near || Touches(hull, s);
   }
   if (!near) {
     r.ok = true;
@@ -303,8 +405,8 @@ SwingResult StepChecker::CheckSwing(const Foothold& from, const Foothold& to, do
       SweepPose p0 = lerp(static_cast<double>(k) / pieces), p1 = lerp(static_cast<double>(k + 1) / pieces);
       const double mid_yaw = 0.5 * (p0.yaw + p1.yaw);
       p0.yaw = p1.yaw = mid_yaw;
-      const SweepHit hit = world_->Sweep({p0, p1}, 0.5 * robot_.foot.length + grow, 0.5 * robot_.foot.width + grow,
-                                   robot_.foot.height);
+      const SweepHit hit = world_->SweepSegment(p0, p1, 0.5 * robot_.foot.length + grow,
+                                                0.5 * robot_.foot.width + grow, robot_.foot.height);
       if (hit.hit) {
         r.refusal = {RefusalKind::kSwing, hit.id, "",
                      "swing foot hits obstacle " + std::to_string(hit.id) +

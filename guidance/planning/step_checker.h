@@ -22,6 +22,9 @@ struct CheckOptions {
   double max_sweep_yaw_step = 0.05;  // rad, a turning swing is cut into pieces of at most this turn
   double limit_tolerance = 1e-6;   // m, slack on the robot's step-over and rise limits
   double bullet_margin = 0.0005;   // m, Bullet's collision margin (rounds box edges by this radius)
+  // m, the separating-axis prefilter grows every box by this before it decides which boxes Bullet is asked
+  // about; more than Bullet's 1 mm convex-cast tolerance, so the verdicts stay Bullet's.
+  double prefilter_slack = 0.005;
   std::string Validate() const;
 };
 
@@ -74,6 +77,10 @@ class StepChecker {
   SwingResult CheckSwing(const Foothold& from, const Foothold& to, double clearance) const;
   // The surface under a point without margins (for the current feet, which stand wherever they stand).
   Foothold SurfaceAt(const Pose2& pose) const;
+  // A foot whose rectangle overlaps the raw footprint of a solid that rises above its sole by more than
+  // `tolerance` (m), by more than `tolerance` in the plane, is inside that obstacle: the map contradicts where the foot stands. Returns the solid's
+  // index in solids(), or -1.
+  int InsideSolid(const Foothold& foot, double tolerance) const;
 
   double floor_z() const { return floor_z_; }
   const CollisionWorld& world() const { return *world_; }
@@ -90,6 +97,7 @@ class StepChecker {
     double length_along = 0;                         // the obstacle's own length (step-over limit)
     double grow = 0;                                 // k sigma of an edge (m)
     Polygon2 enlarged;                               // enlarged footprint corners in S_F
+    double ax0 = 0, ax1 = 0, ay0 = 0, ay1 = 0;       // axis-aligned bounds of `enlarged` in S_F
   };
   const std::vector<Solid>& solids() const { return solids_; }
 
