@@ -64,6 +64,7 @@ const std::vector<Setting>& Settings() {
       {"images", "images", Kind::kString, Field(&ServerOptions::default_images),
        "initial image subscription: none, left, both"},
       {"jpeg-quality", "jpeg_quality", Kind::kInt, Field(&ServerOptions::jpeg_quality), "1..100"},
+      {"walker", "walker", Kind::kString, Field(&ServerOptions::walker), "guidance or nominal"},
   };
   return s;
 }
@@ -152,6 +153,7 @@ std::string ServerOptions::Validate() const {
   if (default_images != "none" && default_images != "left" && default_images != "both")
     return "--images: must be none, left or both";
   if (jpeg_quality < 1 || jpeg_quality > 100) return "--jpeg-quality: must be in 1..100";
+  if (walker != "guidance" && walker != "nominal") return "--walker: must be guidance or nominal";
   for (const auto& o : allow_origins)
     if (o.rfind("http://", 0) != 0 && o.rfind("https://", 0) != 0)
       return "--allow-origin " + o + ": must start with http:// or https://";

@@ -29,6 +29,7 @@ struct ServerOptions {
   double max_state_hz = 30.0;         // --max-state-hz: states per second per WebSocket client
   std::string default_images = "left";  // --images: subscription of a new WebSocket client: none, left, both
   int jpeg_quality = 80;              // --jpeg-quality: 1..100
+  std::string walker = "guidance";    // --walker: guidance (the guidance cycle) or nominal (blind baseline)
   std::string token;                  // resolved from token_file or WALKGUIDE_TOKEN; never logged
 
   // Empty when valid, else what is wrong (names the flag).

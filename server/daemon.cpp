@@ -5,6 +5,7 @@
 #include "server/protocol.h"
 #include "sim/files/files.h"
 #include "sim/runner.h"
+#include "sim/walkers.h"
 
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/signal_set.hpp>
@@ -50,7 +51,9 @@ int RunDaemon(const ServerOptions& options) {
   ro.autostart = false;
   ro.end_when_done = false;
   ro.images_in_snapshot = true;
-  sim::Runner runner(std::move(*scenario.value), std::move(*robot.value), ro);
+  std::string walker_error;
+  sim::Runner runner(std::move(*scenario.value), std::move(*robot.value), ro,
+                     sim::MakeSourceFactory(options.walker, &walker_error));
   runner.Tick();  // a first snapshot before the first client
 
   Metrics metrics;
