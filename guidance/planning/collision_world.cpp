@@ -45,36 +45,51 @@ BoxGeom MakeGeom(const CollisionBox& b) {
   return g;
 }
 
-// The foot box moving linearly from a to b stays inside the prism (hull of its footprints) x (z range).
-// False when that prism and the box grown by `slack` are apart along some axis (separating axis theorem:
-// the axes of both rectangles and the normal of the motion). A turning motion is bounded by the disc of
-// the foot's half diagonal. Conservative: true may still mean no contact.
-bool MayTouch(const BoxGeom& g, const SweepPose& a, const SweepPose& b, double hl, double hw, double height,
-              double slack) {
-  if (std::max(a.z, b.z) + height < g.zmin - slack || std::min(a.z, b.z) > g.zmax + slack) return false;
-  const bool same_yaw = a.yaw == b.yaw;
-  double cf = 1.0, sf = 0.0, ex, ey;
-  if (same_yaw) {
-    cf = std::cos(a.yaw), sf = std::sin(a.yaw);
-    ex = hl * std::abs(cf) + hw * std::abs(sf);
-    ey = hl * std::abs(sf) + hw * std::abs(cf);
-  } else {
-    ex = ey = std::hypot(hl, hw);
+// The foot box moving linearly from a to b, prepared once per query for the prefilter.
+struct FootMotion {
+  SweepPose a, b;
+  double hl = 0, hw = 0, height = 0;
+  bool same_yaw = true;
+  double cf = 1, sf = 0;       // foot axes (same yaw)
+  double ex = 0, ey = 0;       // half extents of its axis-aligned bounds around a centre
+  double nx = 0, ny = 0;       // unit normal of the motion (0 when it does not move)
+  double zlo = 0, zhi = 0;     // z range swept
+  double x0 = 0, x1 = 0, y0 = 0, y1 = 0;  // bounds of the whole motion
+
+  FootMotion(const SweepPose& from, const SweepPose& to, double half_length, double half_width, double h)
+      : a(from), b(to), hl(half_length), hw(half_width), height(h) {
+    same_yaw = a.yaw == b.yaw;
+    if (same_yaw) {
+      cf = std::cos(a.yaw), sf = std::sin(a.yaw);
+      ex = hl * std::abs(cf) + hw * std::abs(sf);
+      ey = hl * std::abs(sf) + hw * std::abs(cf);
+    } else {
+      ex = ey = std::hypot(hl, hw);  // a turning box stays in the disc of its half diagonal
+    }
+    const double dx = b.x - a.x, dy = b.y - a.y, len = std::hypot(dx, dy);
+    if (len > 1e-12) nx = -dy / len, ny = dx / len;
+    zlo = std::min(a.z, b.z), zhi = std::max(a.z, b.z) + height;
+    x0 = std::min(a.x, b.x) - ex, x1 = std::max(a.x, b.x) + ex;
+    y0 = std::min(a.y, b.y) - ey, y1 = std::max(a.y, b.y) + ey;
   }
-  if (std::min(a.x, b.x) - ex > g.x1 + slack || std::max(a.x, b.x) + ex < g.x0 - slack ||
-      std::min(a.y, b.y) - ey > g.y1 + slack || std::max(a.y, b.y) + ey < g.y0 - slack)
-    return false;
+};
+
+// The motion stays inside the prism (hull of its footprints) x (z range). False when that prism and the
+// box grown by `slack` are apart along some axis (separating axis theorem: the axes of both rectangles and
+// the normal of the motion). Conservative: true may still mean no contact.
+bool MayTouch(const BoxGeom& g, const FootMotion& m, double slack) {
+  if (m.zhi < g.zmin - slack || m.zlo > g.zmax + slack) return false;
+  if (m.x0 > g.x1 + slack || m.x1 < g.x0 - slack || m.y0 > g.y1 + slack || m.y1 < g.y0 - slack) return false;
   auto separated = [&](double nx, double ny) {  // along the unit axis n
     const double bc = g.cx * nx + g.cy * ny;
     const double rb = g.hx * std::abs(g.c * nx + g.s * ny) + g.hy * std::abs(-g.s * nx + g.c * ny);
-    const double pa = a.x * nx + a.y * ny, pb = b.x * nx + b.y * ny;
-    const double rf = same_yaw ? hl * std::abs(cf * nx + sf * ny) + hw * std::abs(-sf * nx + cf * ny) : ex;
+    const double pa = m.a.x * nx + m.a.y * ny, pb = m.b.x * nx + m.b.y * ny;
+    const double rf = m.same_yaw ? m.hl * std::abs(m.cf * nx + m.sf * ny) + m.hw * std::abs(-m.sf * nx + m.cf * ny) : m.ex;
     return std::min(pa, pb) - rf > bc + rb + slack || std::max(pa, pb) + rf < bc - rb - slack;
   };
   if (separated(g.c, g.s) || separated(-g.s, g.c)) return false;
-  if (same_yaw && (separated(cf, sf) || separated(-sf, cf))) return false;
-  const double dx = b.x - a.x, dy = b.y - a.y, len = std::hypot(dx, dy);
-  if (len > 1e-12 && separated(-dy / len, dx / len)) return false;
+  if (m.same_yaw && (separated(m.cf, m.sf) || separated(-m.sf, m.cf))) return false;
+  if ((m.nx != 0 || m.ny != 0) && separated(m.nx, m.ny)) return false;
   return true;
 }
 
@@ -143,8 +158,9 @@ SweepHit CollisionWorld::Overlap(const SweepPose& p, double half_length, double 
   std::optional<btBoxShape> shape;  // built only when some box may be touched
   btCollisionObject probe;
   AnyContact cb;
+  const FootMotion m(p, p, half_length, half_width, height);
   for (size_t i = 0; i < impl_->objects.size() && cb.other == nullptr; ++i) {
-    if (!MayTouch(impl_->geom[i], p, p, half_length, half_width, height, impl_->slack)) continue;
+    if (!MayTouch(impl_->geom[i], m, impl_->slack)) continue;
     if (!shape) {
       shape.emplace(btVector3(static_cast<btScalar>(half_length), static_cast<btScalar>(half_width),
                               static_cast<btScalar>(0.5 * height)));
@@ -174,8 +190,9 @@ SweepHit CollisionWorld::Cast(const SweepPose& a, const SweepPose& b, double hal
   std::optional<btBoxShape> shape;
   btTransform from, to;
   btCollisionWorld::ClosestConvexResultCallback cb(btVector3(0, 0, 0), btVector3(0, 0, 0));
+  const FootMotion m(a, b, half_length, half_width, height);
   for (size_t i = 0; i < impl_->objects.size(); ++i) {
-    if (!MayTouch(impl_->geom[i], a, b, half_length, half_width, height, impl_->slack)) continue;
+    if (!MayTouch(impl_->geom[i], m, impl_->slack)) continue;
     if (!shape) {
       shape.emplace(btVector3(static_cast<btScalar>(half_length), static_cast<btScalar>(half_width),
                               static_cast<btScalar>(0.5 * height)));

@@ -48,12 +48,71 @@ struct QKey {
 };
 struct QKeyHash {
   template <size_t N>
-  size_t operator()(const QKey<N>& k) const {
+  uint64_t operator()(const QKey<N>& k) const {
     uint64_t h = 0;
     for (long long x : k.v) h = Mix(h ^ static_cast<uint64_t>(x));
-    return static_cast<size_t>(h);
+    return h;
   }
 };
+// Open addressing (linear probing) from quantised keys to dense indices, so that the inner loops neither
+// allocate per entry nor chase list nodes: slots hold (hash, position) only, keys are kept densely.
+template <typename K>
+class FlatIndex {
+ public:
+  FlatIndex() { Reset(256); }
+  // The index stored for k, or `next` stored for it when k is new; second: inserted.
+  std::pair<int, bool> FindOrInsert(const K& k, int next) {
+    if (2 * (keys_.size() + 1) > slots_.size()) Grow();
+    const uint64_t h = QKeyHash()(k);
+    for (size_t i = h & mask_;; i = (i + 1) & mask_) {
+      Slot& sl = slots_[i];
+      if (sl.pos < 0) {
+        sl = {h, static_cast<int>(keys_.size())};
+        keys_.push_back(k);
+        vals_.push_back(next);
+        return {next, true};
+      }
+      if (sl.hash == h && keys_[static_cast<size_t>(sl.pos)] == k) return {vals_[static_cast<size_t>(sl.pos)], false};
+    }
+  }
+  int Find(const K& k) const {
+    const uint64_t h = QKeyHash()(k);
+    for (size_t i = h & mask_;; i = (i + 1) & mask_) {
+      const Slot& sl = slots_[i];
+      if (sl.pos < 0) return -1;
+      if (sl.hash == h && keys_[static_cast<size_t>(sl.pos)] == k) return vals_[static_cast<size_t>(sl.pos)];
+    }
+  }
+  void Clear() {
+    keys_.clear(), vals_.clear();
+    Reset(256);
+  }
+
+ private:
+  struct Slot {
+    uint64_t hash;
+    int pos;  // into keys_, -1: empty
+  };
+  void Reset(size_t capacity) {
+    slots_.assign(capacity, Slot{0, -1});
+    mask_ = capacity - 1;
+  }
+  void Grow() {
+    old_.swap(slots_);  // both keep their storage across calls (no fresh pages)
+    Reset(2 * old_.size());
+    for (const Slot& sl : old_) {
+      if (sl.pos < 0) continue;
+      size_t i = sl.hash & mask_;
+      while (slots_[i].pos >= 0) i = (i + 1) & mask_;
+      slots_[i] = sl;
+    }
+  }
+  std::vector<Slot> slots_, old_;
+  std::vector<K> keys_;
+  std::vector<int> vals_;
+  size_t mask_ = 0;
+};
+
 using Key = QKey<9>;
 using EdgeKey = QKey<8>;
 using StanceKey = QKey<3>;
@@ -77,10 +136,31 @@ inline Pose2 Place(const Pose2& stance, double c, double s, const Primitive& p, 
 inline double SideOf(Foot swinging) { return swinging == Foot::kLeft ? 1.0 : -1.0; }
 
 // Applies primitives and checks them, with memoised results (off for the exhaustive reference).
+// Memoised check results, compact (a refusal's text is kept once, for failures only).
+struct MemoStore {
+  struct Cached {
+    bool ok;
+    Foothold foothold;  // stance: the foothold; swing: apex height in z
+    int refusal;        // into refusals, -1 when ok
+  };
+  FlatIndex<StanceKey> stance_index;
+  FlatIndex<EdgeKey> swing_index;
+  std::vector<Cached> stance, swing;
+  std::vector<Refusal> refusals;
+  void Clear() { stance_index.Clear(), swing_index.Clear(), stance.clear(), swing.clear(), refusals.clear(); }
+};
+MemoStore& ThreadMemo() {
+  thread_local MemoStore memo;
+  return memo;
+}
+
 class Expander {
  public:
+  // With cache, the memo is the thread's workspace: one cached expander per thread at a time.
   Expander(const RobotModel& robot, const StepChecker& checker, const PlannerOptions& options, bool cache)
-      : robot_(robot), checker_(checker), options_(options), cache_(cache) {}
+      : robot_(robot), checker_(checker), options_(options), cache_(cache), memo_(cache ? ThreadMemo() : own_) {
+    memo_.Clear();
+  }
 
   // The foothold a primitive puts the swing foot on (before any check).
   Pose2 Target(const State& s, const Primitive& p) const {
@@ -105,7 +185,8 @@ class Expander {
       e.refusal = &st.refusal;
       return e;
     }
-    const SwingResult& sw = Swing(s.swing, st.foothold, p.clearance);
+    const Foothold landing = st.foothold;
+    const SwingResult& sw = Swing(s.swing, landing, p.clearance);
     if (!sw.ok) {
       e.refusal = &sw.refusal;
       return e;
@@ -113,7 +194,7 @@ class Expander {
     e.ok = true;
     e.apex_z = sw.apex_z;
     e.child = s;
-    e.child.stance = st.foothold;
+    e.child.stance = landing;
     e.child.swing = s.stance;
     e.child.stance_foot = Other(s.stance_foot);
     e.child.last_length = p.length;
@@ -130,18 +211,36 @@ class Expander {
     if (!cache_) return ++checks_, last_stance_ = checker_.CheckStance(pose);
     const double q = options_.key_quantum;
     const StanceKey k{{Q(pose.x, q), Q(pose.y, q), Q(pose.yaw, q)}};
-    auto [it, inserted] = stance_cache_.try_emplace(k);
-    if (inserted) ++checks_, it->second = checker_.CheckStance(pose);
-    return it->second;
+    const auto [i, inserted] = stance_index_.FindOrInsert(k, static_cast<int>(stance_.size()));
+    if (inserted) {
+      ++checks_;
+      last_stance_ = checker_.CheckStance(pose);
+      stance_.push_back({last_stance_.ok, last_stance_.foothold, Keep(last_stance_.ok, last_stance_.refusal)});
+      return last_stance_;
+    }
+    const MemoStore::Cached& c = stance_[static_cast<size_t>(i)];
+    last_stance_.ok = c.ok;
+    last_stance_.foothold = c.foothold;
+    if (!c.ok) last_stance_.refusal = refusals_[static_cast<size_t>(c.refusal)];
+    return last_stance_;
   }
   const SwingResult& Swing(const Foothold& a, const Foothold& b, double c) {
     if (!cache_) return ++checks_, last_swing_ = checker_.CheckSwing(a, b, c);
     const double q = options_.key_quantum;
     const EdgeKey k{{Q(a.pose.x, q), Q(a.pose.y, q), Q(a.pose.yaw, q), Q(a.z, q), Q(b.pose.x, q), Q(b.pose.y, q),
                      Q(b.pose.yaw, q), Q(c, q) * 7919 + Q(b.z, q)}};
-    auto [it, inserted] = swing_cache_.try_emplace(k);
-    if (inserted) ++checks_, it->second = checker_.CheckSwing(a, b, c);
-    return it->second;
+    const auto [i, inserted] = swing_index_.FindOrInsert(k, static_cast<int>(swing_.size()));
+    if (inserted) {
+      ++checks_;
+      last_swing_ = checker_.CheckSwing(a, b, c);
+      swing_.push_back({last_swing_.ok, {{0, 0, 0}, last_swing_.apex_z, -1}, Keep(last_swing_.ok, last_swing_.refusal)});
+      return last_swing_;
+    }
+    const MemoStore::Cached& e = swing_[static_cast<size_t>(i)];
+    last_swing_.ok = e.ok;
+    last_swing_.apex_z = e.foothold.z;
+    if (!e.ok) last_swing_.refusal = refusals_[static_cast<size_t>(e.refusal)];
+    return last_swing_;
   }
 
   const RobotModel& robot_;
@@ -149,10 +248,22 @@ class Expander {
   const PlannerOptions& options_;
   bool cache_;
   long checks_ = 0, lookups_ = 0;
+  MemoStore own_;
   StanceResult last_stance_;
   SwingResult last_swing_;
-  std::unordered_map<StanceKey, StanceResult, QKeyHash> stance_cache_;
-  std::unordered_map<EdgeKey, SwingResult, QKeyHash> swing_cache_;
+  int Keep(bool ok, const Refusal& r) {
+    if (ok) return -1;
+    refusals_.push_back(r);
+    return static_cast<int>(refusals_.size() - 1);
+  }
+  // The memo lives in a per-thread workspace: its storage is reused by the next call, so a call touches no
+  // fresh pages (page faults cost more than the checks on a virtual machine).
+  MemoStore& memo_;
+  FlatIndex<StanceKey>& stance_index_ = memo_.stance_index;
+  FlatIndex<EdgeKey>& swing_index_ = memo_.swing_index;
+  std::vector<MemoStore::Cached>& stance_ = memo_.stance;
+  std::vector<MemoStore::Cached>& swing_ = memo_.swing;
+  std::vector<Refusal>& refusals_ = memo_.refusals;
 };
 
 // Keeps the refusal met furthest along, preferring one that names an obstacle.
@@ -334,7 +445,7 @@ class StraightGraph {
     const int max_steps = pb_.options.max_steps;
     const RobotModel& r = *pb_.active;
     nodes_.push_back({pb_.root, 0, 0, 0});
-    index_.emplace(MakeKey(pb_.root), 0);
+    index_.FindOrInsert(MakeKey(pb_.root), 0);
     for (size_t i = 0; i < nodes_.size(); ++i) {
       if (dl_.Check() || expanded_ >= pb_.options.max_nodes) return false;
       ++expanded_;
@@ -356,12 +467,12 @@ class StraightGraph {
         }
         SEdge edge{j, -1, e.apex_z, p.cost, 0.5 * (s.last_length + p.length)};
         if (!passed) {
-          auto [it, inserted] = index_.try_emplace(MakeKey(e.child), static_cast<int>(nodes_.size()));
+          const auto [child, inserted] = index_.FindOrInsert(MakeKey(e.child), static_cast<int>(nodes_.size()));
           if (inserted) {
             e.child.depth = depth + 1;
             nodes_.push_back({e.child, depth + 1, 0, 0});
           }
-          edge.child = it->second;
+          edge.child = child;
         }
         edges_.push_back(edge);
       }
@@ -457,18 +568,35 @@ class StraightGraph {
                 static_cast<long long>(s.stance_foot == Foot::kLeft), 0}};
   }
 
+  // The graph's storage, per thread and reused by the next call (no fresh pages).
+  struct Scratch {
+    std::vector<SNode> nodes;
+    std::vector<SEdge> edges;
+    FlatIndex<Key> index;
+    std::vector<int> offset;
+    std::vector<double> value;
+    std::vector<int> choice;
+  };
+  static Scratch& ThreadScratch() {
+    thread_local Scratch scratch;
+    scratch.nodes.clear(), scratch.edges.clear(), scratch.index.Clear(), scratch.offset.clear();
+    scratch.value.clear(), scratch.choice.clear();
+    return scratch;
+  }
+
   Problem& pb_;
   const Lane& lane_;
   Deadline& dl_;
   RefusalKeeper& refusals_;
   Expander ex_;
   long expanded_ = 0;
-  std::vector<SNode> nodes_;
-  std::vector<SEdge> edges_;
-  std::unordered_map<Key, int, QKeyHash> index_;
-  std::vector<int> offset_;
-  std::vector<double> value_;
-  std::vector<int> choice_;
+  Scratch& scratch_ = ThreadScratch();
+  std::vector<SNode>& nodes_ = scratch_.nodes;
+  std::vector<SEdge>& edges_ = scratch_.edges;
+  FlatIndex<Key>& index_ = scratch_.index;
+  std::vector<int>& offset_ = scratch_.offset;
+  std::vector<double>& value_ = scratch_.value;
+  std::vector<int>& choice_ = scratch_.choice;
 };
 
 std::vector<PlannedStep> ToSteps(const std::vector<int>& seq, const std::vector<State>& states,
@@ -1011,24 +1139,26 @@ State Child(const State& s, int prim, const Pose2& target, const Problem& pb, do
 class ClosedSet {
  public:
   bool Dominated(const Key& k, double g, int depth) const {
-    auto it = head_.find(k);
-    for (int i = it == head_.end() ? -1 : it->second; i >= 0; i = entries_[static_cast<size_t>(i)].next)
+    const int head = head_.Find(k);
+    for (int i = head < 0 ? -1 : heads_[static_cast<size_t>(head)]; i >= 0; i = entries_[static_cast<size_t>(i)].next)
       if (entries_[static_cast<size_t>(i)].g <= g && entries_[static_cast<size_t>(i)].depth == depth) return true;
     return false;
   }
   void Add(const Key& k, double g, int depth) {
-    auto [it, inserted] = head_.try_emplace(k, -1);
-    entries_.push_back({g, depth, it->second});
-    it->second = static_cast<int>(entries_.size() - 1);
+    const auto [head, inserted] = head_.FindOrInsert(k, static_cast<int>(heads_.size()));
+    if (inserted) heads_.push_back(-1);
+    entries_.push_back({g, depth, heads_[static_cast<size_t>(head)]});
+    heads_[static_cast<size_t>(head)] = static_cast<int>(entries_.size() - 1);
   }
-  void Clear() { head_.clear(), entries_.clear(); }
+  void Clear() { head_.Clear(), heads_.clear(), entries_.clear(); }
 
  private:
   struct Entry {
     double g;
     int depth, next;
   };
-  std::unordered_map<Key, int, QKeyHash> head_;
+  FlatIndex<Key> head_;      // state -> slot in heads_
+  std::vector<int> heads_;   // first entry of each state's list
   std::vector<Entry> entries_;
 };
 
@@ -1039,6 +1169,47 @@ Key GoalKey(const State& s, double q) {
 }
 
 int SwingSide(const State& s) { return Other(s.stance_foot) == Foot::kLeft ? 0 : 1; }
+
+// The goal search's lists, per thread, reused by the next call (no fresh pages).
+struct GoalPending {
+  int parent;  // index into expanded
+  int prim;
+  double g;
+  int exact;   // index into exact_nodes once its bound is exact, -1 not yet, -2 at the goal (h = 0)
+};
+struct GoalOpen {
+  double key, g, f;
+  int pending;
+  bool operator<(const GoalOpen& b) const { return key > b.key || (key == b.key && g < b.g); }  // min key, deeper
+};
+struct ExactBound {
+  double geo_stance, geo_swing, h_terminal;
+};
+struct GoalScratch {
+  std::vector<GoalPending> pending;
+  std::vector<GoalOpen> open;
+  std::vector<GoalNode> expanded;
+  std::vector<ExactBound> exact_nodes;
+  ClosedSet closed;
+};
+GoalScratch& ThreadGoalScratch() {
+  thread_local GoalScratch scratch;
+  return scratch;
+}
+// A binary heap on a reused vector (std::priority_queue's order: the top has the least key).
+struct OpenList {
+  std::vector<GoalOpen>& v;
+  bool empty() const { return v.empty(); }
+  const GoalOpen& top() const { return v.front(); }
+  void push(const GoalOpen& o) {
+    v.push_back(o);
+    std::push_heap(v.begin(), v.end());
+  }
+  void pop() {
+    std::pop_heap(v.begin(), v.end());
+    v.pop_back();
+  }
+};
 
 // Weighted A* passes with decreasing weights (anytime, like ARA*): each pass orders by g + w h and
 // prunes by the incumbent's cost with the admissible g + h; the pass with w = 1 proves the optimum.
@@ -1085,27 +1256,19 @@ PlanResult PlanGoal(Problem& pb, const PlanRequest& req, Deadline& dl) {
   const std::shared_ptr<const TravelTables> tables = TravelTablesFor(r, pb.graph, o.heuristic_grid, cells);
   const SearchBound bound(*tables, r, rho, o.horizon_steps);
   Expander ex(r, *pb.checker, o, true);
-  struct Pending {
-    int parent;  // index into expanded
-    int prim;
-    double g;
-    int exact;   // index into exact_nodes once its bound is exact, else -1
-  };
-  struct Open {
-    double key, g, f;
-    int pending;
-    bool operator<(const Open& b) const { return key > b.key || (key == b.key && g < b.g); }  // min key, deeper
-  };
-  std::vector<Pending> pending;
-  std::vector<GoalNode> expanded, exact_nodes;
-  ClosedSet closed;
+  GoalScratch& ws = ThreadGoalScratch();
+  auto& pending = ws.pending;
+  auto& expanded = ws.expanded;
+  auto& exact_nodes = ws.exact_nodes;
+  ClosedSet& closed = ws.closed;
+  auto& heap = ws.open;
   double best_cost = kInf;
   bool best_reaches = false, aborted = false;
   std::vector<PlannedStep> best_steps, partial_steps;
   double partial_cost = 0.0;
   for (double w : o.heuristic_weights) {
-    pending.clear(), expanded.clear(), exact_nodes.clear(), closed.Clear();
-    std::priority_queue<Open> open;
+    pending.clear(), expanded.clear(), exact_nodes.clear(), closed.Clear(), heap.clear();
+    OpenList open{heap};
     int best_partial = -1;
     double best_partial_h = kInf;
     auto expand = [&](int ei) {
@@ -1148,10 +1311,10 @@ PlanResult PlanGoal(Problem& pb, const PlanRequest& req, Deadline& dl) {
         aborted = true;
         break;
       }
-      const Open top = open.top();
+      const GoalOpen top = open.top();
       open.pop();
       if (top.f >= best_cost - 1e-12) continue;
-      const Pending pd = pending[static_cast<size_t>(top.pending)];
+      const GoalPending pd = pending[static_cast<size_t>(top.pending)];
       const GoalNode& par = expanded[static_cast<size_t>(pd.parent)];
       const Primitive& p = r.primitives[static_cast<size_t>(pd.prim)];
       const Pose2 t = ex.Target(par.s, p);
@@ -1167,13 +1330,14 @@ PlanResult PlanGoal(Problem& pb, const PlanRequest& req, Deadline& dl) {
                       : bound(SwingSide(node.s), pd.prim, x, h.MidTravel(node.s), o.horizon_steps - node.s.depth);
         if (pd.g + hv > top.f + 1e-12) {
           if (pd.g + hv >= best_cost - 1e-12) continue;
-          exact_nodes.push_back(node);
+          exact_nodes.push_back({node.geo_stance, node.geo_swing, node.h_terminal});
           pending.push_back({pd.parent, pd.prim, pd.g, static_cast<int>(exact_nodes.size() - 1)});
           open.push({pd.g + w * hv, pd.g, pd.g + hv, static_cast<int>(pending.size() - 1)});
           continue;
         }
       } else if (pd.exact >= 0) {
-        node = exact_nodes[static_cast<size_t>(pd.exact)];
+        const ExactBound& xb = exact_nodes[static_cast<size_t>(pd.exact)];
+        node.geo_stance = xb.geo_stance, node.geo_swing = xb.geo_swing, node.h_terminal = xb.h_terminal;
       }
       Expander::Edge e = ex.Apply(par.s, pd.prim, &t);  // lazy: checked only when taken from the open list
       if (!e.ok) {

@@ -4,7 +4,7 @@
 #include <array>
 #include <limits>
 #include <cmath>
-#include <sstream>
+#include <cstdio>
 #include <stdexcept>
 
 namespace guidance {
@@ -27,9 +27,9 @@ struct SmallPoly {
   }
 };
 
-// The same corners as RectangleCorners (counter-clockwise).
-SmallPoly Rect(const V2& centre, double yaw, double length, double width) {
-  const V2 ex(std::cos(yaw), std::sin(yaw));
+// The same corners as RectangleCorners (counter-clockwise), for a yaw with cosine c and sine s.
+SmallPoly RectCS(const V2& centre, double c, double s, double length, double width) {
+  const V2 ex(c, s);
   const V2 ey(-ex.y(), ex.x());
   const double hl = 0.5 * length, hw = 0.5 * width;
   SmallPoly p;
@@ -37,6 +37,10 @@ SmallPoly Rect(const V2& centre, double yaw, double length, double width) {
   p.v = {centre - hl * ex - hw * ey, centre + hl * ex - hw * ey, centre + hl * ex + hw * ey, centre - hl * ex + hw * ey};
   p.Bounds();
   return p;
+}
+
+SmallPoly Rect(const V2& centre, double yaw, double length, double width) {
+  return RectCS(centre, std::cos(yaw), std::sin(yaw), length, width);
 }
 
 SmallPoly FootRect(const Pose2& p, const FootGeometry& foot) { return Rect(p.p(), p.yaw, foot.length, foot.width); }
@@ -107,11 +111,10 @@ Polygon2 ExtentCorners(const Pose2& frame, double xmin, double xmax, double ymin
   return {frame.Apply({xmin, ymin}), frame.Apply({xmax, ymin}), frame.Apply({xmax, ymax}), frame.Apply({xmin, ymax})};
 }
 
-std::string Fmt(double v) {
-  std::ostringstream s;
-  s.precision(3);
-  s << v;
-  return s.str();
+std::string Fmt(double v) {  // 3 significant digits, as a person reads them
+  char b[32];
+  std::snprintf(b, sizeof b, "%.3g", v);
+  return b;
 }
 
 }  // namespace
@@ -344,7 +347,10 @@ SwingResult StepChecker::CheckSwing(const Foothold& from, const Foothold& to, do
     r.refusal = {RefusalKind::kLimit, -1, "", "rise " + Fmt(rise) + " m over max_rise " + Fmt(lim.max_rise) + " m"};
     return r;
   }
-  const SmallPoly corridor = HullOf(FootRect(from.pose, robot_.foot), FootRect(to.pose, robot_.foot));
+  const double ca = std::cos(from.pose.yaw), sa = std::sin(from.pose.yaw);
+  const double cb = std::cos(to.pose.yaw), sb = std::sin(to.pose.yaw);
+  const SmallPoly corridor = HullOf(RectCS(from.pose.p(), ca, sa, robot_.foot.length, robot_.foot.width),
+                                    RectCS(to.pose.p(), cb, sb, robot_.foot.length, robot_.foot.width));
   if (area_F_.size() >= 3) {
     for (size_t i = 0; i < corridor.n; ++i)
       if (!PointInPolygon(area_F_, corridor.v[i])) {
@@ -385,8 +391,8 @@ SwingResult StepChecker::CheckSwing(const Foothold& from, const Foothold& to, do
   if (!solids_.empty()) {
     const double sagitta = 0.5 * std::hypot(robot_.foot.length, robot_.foot.width) * (1 - std::cos(0.5 * dyaw));
     const double g2 = 2 * (grow + sagitta) + 1e-6;
-    const SmallPoly hull = HullOf(Rect(from.pose.p(), from.pose.yaw, robot_.foot.length + g2, robot_.foot.width + g2),
-                                  Rect(to.pose.p(), to.pose.yaw, robot_.foot.length + g2, robot_.foot.width + g2));
+    const SmallPoly hull = HullOf(RectCS(from.pose.p(), ca, sa, robot_.foot.length + g2, robot_.foot.width + g2),
+                                  RectCS(to.pose.p(), cb, sb, robot_.foot.length + g2, robot_.foot.width + g2));
     for (const Solid& s : solids_) near = near || Touches(hull, s);
   }
   if (!near) {

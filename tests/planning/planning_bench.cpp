@@ -47,6 +47,23 @@ void BM_BartPlanBeforeBarrier(benchmark::State& state) {
 }
 BENCHMARK(BM_BartPlanBeforeBarrier)->Unit(benchmark::kMillisecond);
 
+// Blocked by a 0.3 m high box 1 m ahead: the whole reachable state graph is explored to prove it (and the
+// closed loop repeats this every step until the box is gone).
+void BM_BartBlockedByBox(benchmark::State& state) {
+  const RobotModel bart = Bart();
+  PlanRequest req = BartBarrier();
+  req.obstacles = {Box(7, ObstacleClass::kGoAround, 1.0, 0.08, 0.0, 0.4, 0.5, 0.3)};
+  PlanResult r;
+  for (auto _ : state) {
+    r = PlanSteps(req, bart, {});
+    benchmark::DoNotOptimize(r);
+  }
+  state.counters["nodes"] = static_cast<double>(r.nodes_expanded);
+  state.counters["checks"] = static_cast<double>(r.edges_checked);
+  state.counters["blocked"] = r.status == PlanResult::Status::kBlocked;
+}
+BENCHMARK(BM_BartBlockedByBox)->Unit(benchmark::kMillisecond);
+
 void BM_JohnnieAroundBoxTo3m(benchmark::State& state) {
   const RobotModel johnnie = Johnnie();
   const PlanRequest req = JohnnieBox();

@@ -26,6 +26,7 @@ TEST(Property, NoReturnedSequenceCollidesOrStraddles) {
   const int n = 12000;
   long steps_checked = 0;
   int with_steps = 0, blocked = 0, stairs_cases = 0, skipped = 0;
+  double bart_ms = 0, johnnie_ms = 0;
   for (int i = 0; i < n; ++i) {
     const bool is_bart = u(rng) < 0.5;
     const RobotModel& r = is_bart ? bart : johnnie;
@@ -61,6 +62,7 @@ TEST(Property, NoReturnedSequenceCollidesOrStraddles) {
       }
     }
     const PlanResult res = PlanSteps(req, r, is_bart ? ob : oj);
+    (is_bart ? bart_ms : johnnie_ms) += res.planning_ms;
     ASSERT_NE(res.status, PlanResult::Status::kInvalidInput) << res.message;
     blocked += res.status == PlanResult::Status::kBlocked;
     if (res.steps.empty()) continue;
@@ -86,7 +88,8 @@ TEST(Property, NoReturnedSequenceCollidesOrStraddles) {
     }
   }
   std::printf("property: %d situations (%d skipped: a foot inside an obstacle), %d with steps, %d blocked, %d with "
-              "stairs, %ld steps checked\n", n - skipped, skipped, with_steps, blocked, stairs_cases, steps_checked);
+              "stairs, %ld steps checked; planning %.0f ms (bart) + %.0f ms (johnnie)\n", n - skipped, skipped, with_steps,
+              blocked, stairs_cases, steps_checked, bart_ms, johnnie_ms);
   EXPECT_GE(n - skipped, 10000);
   EXPECT_GT(with_steps, n / 3);
   EXPECT_GT(steps_checked, 10000);
