@@ -859,17 +859,29 @@ class GoalHeuristic {
     const size_t i = static_cast<size_t>(s.target);
     return 2 * (std::max(0.0, Midpoint2Target(s, targets_[i]) - tol_) + tail_[i]);
   }
+  // The same from the midpoint's distance to target i.
+  double MidTravelAt(double distance, int target) const {
+    return 2 * (std::max(0.0, distance - tol_) + tail_[static_cast<size_t>(target)]);
+  }
   bool FeetUsable(int target) const { return usable_[static_cast<size_t>(target)]; }
   double Geodesic(const Eigen::Vector2d& x, size_t i) const {
     if (InsideAny(x)) return 0.0;  // an unchecked pose inside an obstacle: no information
     const Eigen::Vector2d& t = targets_[i];
     if (Visible(x, t)) return (x - t).norm();
-    double best = kInf;
-    for (size_t k = 0; k < verts_.size(); ++k) {
-      const double via = (x - verts_[k]).norm() + geo_[i][k];
-      if (via < best && Visible(x, verts_[k])) best = via;
+    // The least |x - v| + geo(v) over the vertices x sees: try them cheapest first, so that the first
+    // visible one is the answer and most visibility tests are never made.
+    thread_local std::vector<std::pair<double, size_t>> via;
+    via.clear();
+    for (size_t k = 0; k < verts_.size(); ++k)
+      if (std::isfinite(geo_[i][k])) via.emplace_back((x - verts_[k]).norm() + geo_[i][k], k);
+    for (size_t n = 0; n < via.size(); ++n) {
+      size_t m = n;
+      for (size_t q = n + 1; q < via.size(); ++q)
+        if (via[q] < via[m]) m = q;
+      std::swap(via[n], via[m]);
+      if (Visible(x, verts_[via[n].second])) return via[n].first;
     }
-    return std::isfinite(best) ? best : (x - t).norm();
+    return (x - t).norm();
   }
   double FeetTravel(double g_stance, double g_swing, size_t i) const {
     return std::max(0.0, g_stance - end_radius_) + std::max(0.0, g_swing - end_radius_) + 2 * tail_[i];
@@ -1280,24 +1292,29 @@ PlanResult PlanGoal(Problem& pb, const PlanRequest& req, Deadline& dl) {
       for (int i : pb.graph.Successors(ps.last_length)) {
         const Primitive& p = r.primitives[static_cast<size_t>(i)];
         const Pose2 t = Place(ps.stance.pose, c, sn, p, side, r.stance_width);
-        const State ch = Child(ps, i, t, pb, tol);
+        // The child's midpoint and target (as Child and AdvanceTargets make them, without the state).
+        const Eigen::Vector2d mid = 0.5 * (t.p() + ps.stance.pose.p());
+        int target = ps.target;
+        double dist = kInf;
+        while (target < n_targets && (dist = (mid - pb.targets[static_cast<size_t>(target)]).norm()) <= tol) ++target;
         const double g = parent.g + p.cost;
+        const int depth = ps.depth + 1;
         double hv = 0.0;
-        if (ch.target < n_targets) {
-          const double x_mid = h.MidTravel(ch);
+        if (target < n_targets) {
+          const double x_mid = h.MidTravelAt(dist, target);
           double x = x_mid;
-          if (feet && ch.target == ps.target) {
+          if (feet && target == ps.target) {
             // G(new stance) >= G(old swing) - travel: a feasible swing's straight path enters no block.
             const double travel = (t.p() - ps.swing.pose.p()).norm();
             x = std::max(x, h.FeetTravel(std::max(0.0, parent.geo_swing - travel), parent.geo_stance,
-                                         static_cast<size_t>(ch.target)));
+                                         static_cast<size_t>(target)));
           }
-          hv = ch.depth >= o.horizon_steps ? rho * x
-                                           : bound(SwingSide(ch), i, x, x_mid, o.horizon_steps - ch.depth);
+          hv = depth >= o.horizon_steps ? rho * x
+                                        : bound(1 - SwingSide(ps), i, x, x_mid, o.horizon_steps - depth);
         }
         const double f = g + hv;
         if (f >= best_cost - 1e-12) continue;  // cannot beat the incumbent
-        pending.push_back({ei, i, g, ch.target >= n_targets ? -2 : -1});  // -2: at the goal, h = 0 is exact
+        pending.push_back({ei, i, g, target >= n_targets ? -2 : -1});  // -2: at the goal, h = 0 is exact
         open.push({g + w * hv, g, f, static_cast<int>(pending.size() - 1)});
       }
     };

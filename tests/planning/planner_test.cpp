@@ -303,3 +303,122 @@ TEST(Planner, StaysInsideWalkingArea) {
 
 }  // namespace
 }  // namespace guidance
+
+namespace guidance {
+namespace {
+
+// A map as perception leaves it in a live run: the box seen three times (duplicates a few cm and degrees
+// apart), thin go_around slivers from edge fragments, and clutter at the sides; 15 obstacles in all.
+std::vector<Obstacle> ImperfectMap(double box_x, double box_y) {
+  std::vector<Obstacle> m;
+  m.push_back(Box(4, ObstacleClass::kGoAround, box_x, box_y, 0.0, 0.4, 0.5, 0.45));
+  m.push_back(Box(5, ObstacleClass::kGoAround, box_x + 0.03, box_y - 0.02, 0.04, 0.42, 0.48, 0.45));
+  m.push_back(Box(6, ObstacleClass::kGoAround, box_x - 0.02, box_y + 0.03, -0.05, 0.38, 0.52, 0.44));
+  for (int i = 0; i < 4; ++i)  // slivers along the box's faces and in the open
+    m.push_back(Box(20 + i, ObstacleClass::kGoAround, box_x - 0.25 + 0.5 * (i % 2), box_y + (i < 2 ? 0.0 : 0.6),
+                    0.1 * i, 0.02, 0.3, 0.2));
+  for (int i = 0; i < 8; ++i)  // clutter beside the path
+    m.push_back(Box(40 + i, i % 2 ? ObstacleClass::kStepOver : ObstacleClass::kGoAround, 0.6 + 0.45 * i,
+                    (i % 2 ? 1.0 : -1.0) * (0.9 + 0.05 * i), 0.3 * i, 0.2, 0.25, i % 2 ? 0.03 : 0.3));
+  for (auto& o : m) o.sigma_pos = 0.01, o.sigma_size = 0.01, o.sigma_yaw = 0.01;
+  return m;
+}
+
+TEST(Planner, ImperfectMapPlansWithinTheDeadlineClosedLoop) {
+  Walker w{Johnnie()};
+  w.world = ImperfectMap(1.5, 0.1);
+  w.goal_W = Eigen::Vector2d(3.0, 0.1);
+  w.area_W = Rect(-1, 5, -1.6, 1.6);
+  w.Init();
+  const double deadline = 50.0;  // ms, as the guidance cycle gives
+  double worst_ms = 0.0;
+  int found = 0;
+  for (int i = 0; i < 40; ++i) {
+    if ((w.Midpoint() - *w.goal_W).norm() <= 0.15) break;
+    PlanRequest req = w.Request();
+    req.deadline_ms = deadline;
+    const PlanResult r = PlanSteps(req, w.robot, w.options);
+    ASSERT_FALSE(r.steps.empty()) << "cycle " << i << ": " << Name(r.status) << " " << r.refusal.detail;
+    worst_ms = std::max(worst_ms, r.planning_ms);
+    found += r.status == PlanResult::Status::kFound;
+    ASSERT_TRUE(w.Step()) << "cycle " << i << ": " << w.failure;
+  }
+  EXPECT_LE((w.Midpoint() - *w.goal_W).norm(), 0.15);
+  // The deadline holds (a clock read every deadline_check_interval nodes, a few microseconds each).
+  EXPECT_LT(worst_ms, deadline + 10.0);
+  EXPECT_GT(found, 0);
+  std::printf("imperfect map: worst planning call %.1f ms, %d of %zu proven optimal\n", worst_ms, found,
+              w.results.size());
+}
+
+TEST(Planner, BlockedByDuplicatesNamesTheBlockingObstacle) {
+  // bart before a 0.3 m box that perception reports twice, with slivers and clutter around.
+  Walker w{Bart()};
+  w.world = ImperfectMap(1.2, 0.08);
+  w.world.erase(w.world.begin() + 2);  // two copies of the box: ids 4 and 5
+  w.last_length = 0.32;
+  w.Init();
+  PlanResult r;
+  for (int i = 0; i < 20; ++i) {
+    if (!w.Step()) break;
+  }
+  ASSERT_TRUE(w.failure.empty()) << w.failure;
+  r = w.results.back();
+  ASSERT_EQ(r.status, PlanResult::Status::kBlocked);
+  EXPECT_TRUE(r.refusal.obstacle_id == 4 || r.refusal.obstacle_id == 5 || r.refusal.obstacle_id == 20 ||
+              r.refusal.obstacle_id == 21)
+      << r.refusal.obstacle_id << ": " << r.refusal.detail;  // the box or a sliver on its near face
+  EXPECT_FALSE(r.refusal.primitive.empty());
+  EXPECT_LT(w.X_WF.x + 0.1, 1.2 - 0.2);
+  // johnnie walled in: a row of duplicated boxes across the whole walking area.
+  Walker j{Johnnie()};
+  for (int i = 0; i < 7; ++i)
+    j.world.push_back(Box(60 + i, ObstacleClass::kGoAround, 1.0 + 0.01 * (i % 2), -1.2 + 0.4 * i, 0.0, 0.3, 0.45, 0.5));
+  j.goal_W = Eigen::Vector2d(2.5, 0.0);
+  j.area_W = Rect(-1, 4, -1.3, 1.3);
+  j.Init();
+  PlanRequest req = j.Request();
+  req.deadline_ms = 50.0;
+  const PlanResult rj = PlanSteps(req, j.robot, j.options);
+  // Within the deadline the search either proves it blocked or returns safe partial steps short of the
+  // wall; either way the refusal names a wall box.
+  EXPECT_TRUE(rj.status == PlanResult::Status::kBlocked || rj.status == PlanResult::Status::kDeadline) << Name(rj.status);
+  EXPECT_GE(rj.refusal.obstacle_id, 60) << rj.refusal.detail;
+  EXPECT_LE(rj.refusal.obstacle_id, 66) << rj.refusal.detail;
+  const auto solids = testing::RawSolids(req.obstacles);
+  for (const auto& s : rj.steps) {
+    EXPECT_FALSE(testing::CheckStanceIndependent(s.pose, s.z, 0.0, solids, j.robot.foot).any);
+    for (const auto& c : testing::FootRect(s.pose, j.robot.foot)) EXPECT_LT(c.x, 1.0 - 0.15);
+  }
+  EXPECT_LT(rj.planning_ms, 60.0);
+}
+
+TEST(Planner, CurrentFootInsideAnObstacleIsANamedRefusal) {
+  for (const bool goal : {false, true}) {
+    Walker w{goal ? Johnnie() : Bart()};
+    w.last_length = 0.3;
+    w.Init();
+    if (goal) w.goal_W = Eigen::Vector2d(2.0, 0.0);
+    // A box drawn over the stance foot, then one over the swing foot, then a staircase riser through it.
+    for (int k = 0; k < 3; ++k) {
+      const double x = k == 1 ? -0.3 : 0.0, y = k == 1 ? -w.robot.stance_width : 0.0;
+      w.world = {k < 2 ? Box(9, ObstacleClass::kGoAround, x, y, 0.3, 0.3, 0.2, 0.3)
+                       : Stairs(9, -0.05, 0.0, 0.6, {{0.3, 0.1}})};
+      const PlanResult r = PlanSteps(w.Request(), w.robot, w.options);
+      EXPECT_EQ(r.status, PlanResult::Status::kBlocked) << k;
+      EXPECT_EQ(r.refusal.obstacle_id, 9) << k;
+      EXPECT_EQ(r.refusal.kind, RefusalKind::kStance) << k;
+      EXPECT_NE(r.refusal.detail.find("inside obstacle 9"), std::string::npos) << r.refusal.detail;
+      EXPECT_TRUE(r.steps.empty());
+      EXPECT_EQ(ToStepCommand(r).kind, StepCommand::Kind::kStand);
+      // The reference gives the same answer.
+      EXPECT_EQ(PlanStepsExhaustive(w.Request(), w.robot, w.options).status, PlanResult::Status::kBlocked);
+    }
+    // Standing on a tread is not inside the staircase.
+    w.world = {Stairs(9, -0.2, 0.0, 0.8, {{0.5, 0.0}})};
+    EXPECT_NE(PlanSteps(w.Request(), w.robot, w.options).refusal.detail.find("inside"), 0u);
+  }
+}
+
+}  // namespace
+}  // namespace guidance

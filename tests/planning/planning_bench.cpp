@@ -79,6 +79,36 @@ void BM_JohnnieAroundBoxTo3m(benchmark::State& state) {
 }
 BENCHMARK(BM_JohnnieAroundBoxTo3m)->Unit(benchmark::kMillisecond);
 
+// A live map: the box seen three times, slivers and clutter (15 obstacles), with the guidance cycle's
+// 50 ms deadline.
+void BM_JohnnieImperfectMap(benchmark::State& state) {
+  const RobotModel johnnie = Johnnie();
+  PlanRequest req = JohnnieBox();
+  const double bx = 1.5, by = 0.1;
+  req.obstacles.clear();
+  req.obstacles.push_back(Box(4, ObstacleClass::kGoAround, bx, by, 0.0, 0.4, 0.5, 0.45));
+  req.obstacles.push_back(Box(5, ObstacleClass::kGoAround, bx + 0.03, by - 0.02, 0.04, 0.42, 0.48, 0.45));
+  req.obstacles.push_back(Box(6, ObstacleClass::kGoAround, bx - 0.02, by + 0.03, -0.05, 0.38, 0.52, 0.44));
+  for (int i = 0; i < 4; ++i)
+    req.obstacles.push_back(Box(20 + i, ObstacleClass::kGoAround, bx - 0.25 + 0.5 * (i % 2), by + (i < 2 ? 0.0 : 0.6),
+                                0.1 * i, 0.02, 0.3, 0.2));
+  for (int i = 0; i < 8; ++i)
+    req.obstacles.push_back(Box(40 + i, i % 2 ? ObstacleClass::kStepOver : ObstacleClass::kGoAround, 0.6 + 0.45 * i,
+                                (i % 2 ? 1.0 : -1.0) * (0.9 + 0.05 * i), 0.3 * i, 0.2, 0.25, i % 2 ? 0.03 : 0.3));
+  for (auto& o : req.obstacles) o.sigma_pos = 0.01, o.sigma_size = 0.01, o.sigma_yaw = 0.01;
+  req.area_F = {{-1, -1.6}, {5, -1.6}, {5, 1.6}, {-1, 1.6}};
+  req.deadline_ms = 50.0;
+  PlanResult r;
+  for (auto _ : state) {
+    r = PlanSteps(req, johnnie, {});
+    benchmark::DoNotOptimize(r);
+  }
+  state.counters["nodes"] = static_cast<double>(r.nodes_expanded);
+  state.counters["checks"] = static_cast<double>(r.edges_checked);
+  state.counters["found"] = r.status == PlanResult::Status::kFound;
+}
+BENCHMARK(BM_JohnnieImperfectMap)->Unit(benchmark::kMillisecond);
+
 // The anytime search's first pass alone (weight 1.5): what a tight deadline returns.
 void BM_JohnnieAroundBoxTo3mFirstPass(benchmark::State& state) {
   const RobotModel johnnie = Johnnie();
