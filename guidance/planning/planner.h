@@ -81,7 +81,9 @@ const char* Name(PlanResult::Status s);
 // What is wrong with a request (empty = valid).
 std::string ValidateRequest(const PlanRequest& request, const RobotModel& robot);
 
-// The planner: memoised depth-first search (straight) or A* with lazy collision checks (goal search).
+// The planner: the straight search's state graph with Dinkelbach iterations of eq. (5), or A* with lazy
+// collision checks and lazy travel-table bounds (goal search); both return the enumeration's optimum.
+// Thread-safe across threads (each thread reuses its own workspace); not re-entrant within one thread.
 PlanResult PlanSteps(const PlanRequest& request, const RobotModel& robot, const PlannerOptions& options);
 // The same problems by plain exhaustive enumeration of the primitive tree (no memo, no bounds, no cache):
 // the reference the fast search is tested against. Ignores the deadline.

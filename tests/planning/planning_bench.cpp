@@ -76,6 +76,7 @@ void BM_JohnnieAroundBoxTo3m(benchmark::State& state) {
   state.counters["checks"] = static_cast<double>(r.edges_checked);
   state.counters["steps"] = static_cast<double>(r.steps.size());
   state.counters["reaches"] = r.reaches_target;
+  state.counters["cost"] = r.cost;
 }
 BENCHMARK(BM_JohnnieAroundBoxTo3m)->Unit(benchmark::kMillisecond);
 
