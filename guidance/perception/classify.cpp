@@ -18,6 +18,9 @@ std::string ClassifyOptions::Validate() const {
   if (!(max_length_m > 0 && max_height_m > 0)) return "max_length_m, max_height_m: must be > 0";
   if (!(min_base_length_m >= 0)) return "min_base_length_m: must be >= 0";
   if (!(unknown_height_m > 0)) return "unknown_height_m: must be > 0";
+  if (!(max_range_m > 0)) return "max_range_m: must be > 0";
+  if (!(unknown_sigma_m > 0)) return "unknown_sigma_m: must be > 0";
+  if (!(min_footprint_m > 0 && max_footprint_m > min_footprint_m)) return "min_footprint_m, max_footprint_m: need 0 < min < max";
   if (!(pose_sigma_rad >= 0 && pixel_sigma >= 0)) return "pose_sigma_rad, pixel_sigma: must be >= 0";
   return {};
 }
@@ -309,6 +312,7 @@ std::vector<ObjectModel> ClassifyObjects(const SceneAnalysis& scene, const Camer
     rect = rect && collinear(g1) && collinear(g2);
     Obstacle& ob = model.obstacle;
     ob.fully_visible = !so.touches_border;
+    bool height_known = true;
     if (!rect) {
       // Not a rectangular structure (seed 000, 3.C): go around. A circle through the base points gives
       // the footprint; when the fit fails, a square around them.
@@ -317,9 +321,12 @@ std::vector<ObjectModel> ClassifyObjects(const SceneAnalysis& scene, const Camer
         for (int k = 0; k <= 4; ++k) pts.push_back(b.A + (b.B - b.A) * (k / 4.0));
       Eigen::Vector2d c;
       double r = 0;
-      if (!FitCircle(pts, c, r) || r > o.max_length_m) {
-        Eigen::Vector2d lo = pts.front(), hi = pts.front();
-        for (const auto& p : pts) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
+      Eigen::Vector2d lo = pts.front(), hi = pts.front();
+      for (const auto& p : pts) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
+      // The footprint is limited to what is seen: a circle much larger than the seen base points (a
+      // nearly straight chain) is no cylinder; then the square around the points.
+      const double seen = (hi - lo).norm();
+      if (!FitCircle(pts, c, r) || r > o.max_length_m || r > seen) {
         c = 0.5 * (lo + hi);
         r = 0.5 * (hi - lo).maxCoeff();
       }
@@ -327,6 +334,7 @@ std::vector<ObjectModel> ClassifyObjects(const SceneAnalysis& scene, const Camer
       ob.pose = {c.x(), c.y(), 0.0};
       ob.length = ob.width = 2 * r;
       ob.height = vert_top > 0 ? vert_top : o.unknown_height_m;
+      height_known = vert_top > 0;
       model.rectangular = false;
       model.note = "not rectangular: base edges neither parallel nor orthogonal";
       for (const auto& b : base)
@@ -368,6 +376,7 @@ std::vector<ObjectModel> ClassifyObjects(const SceneAnalysis& scene, const Camer
       if (Q && Q->Steps() == 1 && P->Steps() == 1 && Q->complete) Hgt = 0.5 * (Hgt + Q->Height());
       if (P->Steps() == 0) {
         Hgt = vert_top > 0 ? vert_top : o.unknown_height_m;
+        height_known = vert_top > 0;
         extent_known = false;
       }
       if (!extent_known || !P->complete) ob.fully_visible = false;
@@ -409,12 +418,26 @@ std::vector<ObjectModel> ClassifyObjects(const SceneAnalysis& scene, const Camer
       model.note = std::string(Q ? "two base sides" : "one base side") + ", " + std::to_string(steps) + " step(s), " +
                    (P->complete ? "top closed" : "top not seen");
     }
+    // Plausibility: a go_around hypothesis needs a footprint like an object's. Longer or thinner ones
+    // are the floor's or the room's edge, or a sliver beside another object's edge: no obstacle.
+    const double side_max = std::max(ob.length, ob.width), side_min = std::min(ob.length, ob.width);
+    // A thin hypothesis whose height was measured is a real edge with its depth unseen (a barrier whose
+    // back edge is lost): kept, flagged partly seen. Without a measured height it is a sliver or a wall.
+    // Seed 000, 3.B: an object is a closed chain inside the walking area; one reaching the image edge
+    // without any measured height cannot be told from the floor's edge.
+    const double range = (ob.pose.p() - view.c_F.head<2>()).norm() - 0.5 * side_min;
+    if (side_max > o.max_footprint_m || (side_min < o.min_footprint_m && !height_known) ||
+        (so.touches_border && !height_known) || range > o.max_range_m) {
+      model.plausible = false;
+      model.note += "; rejected: footprint " + std::to_string(ob.length) + " x " + std::to_string(ob.width) + " m";
+    }
     // Uncertainty: floor back-projection error from the camera orientation and the line fit.
     model.nearest_distance = BaseDistance(ob);
     const double dc = std::max(0.1, (ob.pose.p() - view.c_F.head<2>()).norm() - 0.5 * std::min(ob.length, ob.width));
     const double g = (dc * dc + cam_h * cam_h) / std::max(cam_h, 0.1);
     ob.sigma_pos = std::hypot(o.pose_sigma_rad * g, o.pixel_sigma * g / K.fy);
     ob.sigma_size = std::hypot(std::sqrt(2.0) * o.pixel_sigma * g / K.fy, o.pose_sigma_rad * g * 0.2);
+    if (!height_known) ob.sigma_size = std::max(ob.sigma_size, o.unknown_sigma_m);
     ob.sigma_yaw = std::sqrt(2.0) * o.pixel_sigma * g / K.fy / std::max(0.05, std::max(ob.length, ob.width));
     model.wireframe = Wireframe(ob, model.rectangular);
     out.push_back(std::move(model));

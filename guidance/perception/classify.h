@@ -24,7 +24,11 @@ struct ClassifyOptions {
   double max_length_m = 3.0;         // larger reconstructions are rejected
   double max_height_m = 2.5;
   double min_base_length_m = 0.02;   // shorter base pieces carry no orientation
-  double unknown_height_m = 1.0;     // height reported when no edge shows it (go_around only)
+  double unknown_height_m = 1.0;     // height reported when no edge shows it (go_around only); sigma_size says it is unknown
+  double unknown_sigma_m = 0.5;      // m, sigma_size of an obstacle whose height was not measured
+  double max_footprint_m = 2.0;      // a hypothesis whose footprint side exceeds this is no object (floor/room edge)
+  double max_range_m = 6.0;          // m, hypotheses whose base is farther from the camera are noise at the range cap
+  double min_footprint_m = 0.02;     // a hypothesis thinner than this is no object (sliver of another edge)
   double pose_sigma_rad = 0.0009;    // 1-sigma error of the measured camera orientation
   double pixel_sigma = 0.2;          // px, 1-sigma error of a fitted line
   std::string Validate() const;
@@ -45,6 +49,7 @@ struct ObjectModel {
   std::vector<std::array<Eigen::Vector3d, 2>> wireframe; // model edges in S_F, for drawing
   std::string note;                                      // how it was reconstructed, or why not
   double nearest_distance = 0.0;                         // m, floor distance from the foot origin to the base
+  bool plausible = true;  // false: footprint unlike an object's (floor/room edge, sliver); never reported as an obstacle
 };
 
 std::vector<ObjectModel> ClassifyObjects(const SceneAnalysis& scene, const CameraIntrinsics& K,

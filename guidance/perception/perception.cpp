@@ -151,6 +151,17 @@ Observation Perceive(const Frame& frame, const RobotModel& robot, const Percepti
   const auto t3 = Clock::now();
   obs.timing.scene_ms = Ms(t2, t3);
   std::vector<ObjectModel> models = ClassifyObjects(scene, K, X, robot, o.classify);
+  // Implausible hypotheses (no object's footprint) are never obstacles; they stay in the debug output.
+  std::vector<ObjectModel> rejected;
+  for (auto it = models.begin(); it != models.end();) {
+    if (it->plausible) {
+      ++it;
+      continue;
+    }
+    obs.messages.push_back("hypothesis " + it->note);
+    rejected.push_back(std::move(*it));
+    it = models.erase(it);
+  }
   const auto t4 = Clock::now();
   obs.timing.classify_ms = Ms(t3, t4);
 
@@ -189,6 +200,7 @@ Observation Perceive(const Frame& frame, const RobotModel& robot, const Percepti
   if (o.keep_debug) {
     obs.scene = std::move(scene);
     obs.models = std::move(models);
+    obs.models.insert(obs.models.end(), rejected.begin(), rejected.end());
   }
   return finish();
 }
