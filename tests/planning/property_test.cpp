@@ -25,7 +25,7 @@ TEST(Property, NoReturnedSequenceCollidesOrStraddles) {
   oj.max_nodes = 1500;
   const int n = 12000;
   long steps_checked = 0;
-  int with_steps = 0, blocked = 0, stairs_cases = 0, skipped = 0;
+  int with_steps = 0, blocked = 0, stairs_cases = 0, skipped = 0, inside_refused = 0;
   double bart_ms = 0, johnnie_ms = 0;
   for (int i = 0; i < n; ++i) {
     const bool is_bart = u(rng) < 0.5;
@@ -52,12 +52,21 @@ TEST(Property, NoReturnedSequenceCollidesOrStraddles) {
     }
     if (!is_bart) req.goal = Eigen::Vector2d(1.0 + 2.0 * u(rng), 1.0 * (u(rng) - 0.5));
     if (u(rng) < 0.5) req.area_F = {{-1, -1}, {4, -1}, {4, 1}, {-1, 1}};
-    {  // the robot stands where it stands: situations with a current foot inside an obstacle are not real
+    {  // a current foot inside an obstacle: the map contradicts the feet, so no sequence is checked from
+       // there; the planner must still answer with a value (a named refusal, or steps that stand safely)
       const auto solids0 = testing::RawSolids(req.obstacles);
       const double sd = Other(req.stance) == Foot::kLeft ? 1.0 : -1.0;
       if (testing::CheckStanceIndependent({}, 0.0, 0.0, solids0, r.foot).any ||
           testing::CheckStanceIndependent({-req.previous_step_length, sd * r.stance_width, 0.0}, 0.0, 0.0, solids0, r.foot).any) {
         ++skipped;
+        const PlanResult res = PlanSteps(req, r, is_bart ? ob : oj);
+        ASSERT_NE(res.status, PlanResult::Status::kInvalidInput) << res.message;
+        if (res.steps.empty()) {
+          inside_refused += res.status == PlanResult::Status::kBlocked && res.refusal.obstacle_id >= 0;
+        } else {
+          for (const PlannedStep& st : res.steps)
+            ASSERT_FALSE(testing::CheckStanceIndependent(st.pose, st.z, 0.0, solids0, r.foot).any) << "case " << i;
+        }
         continue;
       }
     }
@@ -87,10 +96,12 @@ TEST(Property, NoReturnedSequenceCollidesOrStraddles) {
       ++steps_checked;
     }
   }
-  std::printf("property: %d situations (%d skipped: a foot inside an obstacle), %d with steps, %d blocked, %d with "
-              "stairs, %ld steps checked; planning %.0f ms (bart) + %.0f ms (johnnie)\n", n - skipped, skipped, with_steps,
-              blocked, stairs_cases, steps_checked, bart_ms, johnnie_ms);
+  std::printf("property: %d situations (and %d with a current foot inside an obstacle, %d of them refused naming "
+              "it), %d with steps, %d blocked, %d with stairs, %ld steps checked; planning %.0f ms (bart) + %.0f ms "
+              "(johnnie)\n", n - skipped, skipped, inside_refused, with_steps, blocked, stairs_cases, steps_checked,
+              bart_ms, johnnie_ms);
   EXPECT_GE(n - skipped, 10000);
+  EXPECT_GT(inside_refused, skipped / 2);
   EXPECT_GT(with_steps, n / 3);
   EXPECT_GT(steps_checked, 10000);
 }
