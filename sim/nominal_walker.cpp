@@ -23,7 +23,8 @@ StepCommand NominalWalker::NextStep(Foot stance, guidance::CycleTiming* timing) 
   const double side = stance == Foot::kRight ? 1.0 : -1.0;  // the swing foot goes to this side
   // Arrived when the point between the feet is at the goal; steps aim the new centre at it.
   const Eigen::Vector2d goal_F = X_WF_.Inverse().Apply({goal_.x, goal_.y});
-  if ((goal_F - 0.5 * swing_F_.p()).norm() <= goal_.tolerance) {
+  // Half the tolerance: dead reckoning drifts, and the truth judges arrival with the full one.
+  if ((goal_F - 0.5 * swing_F_.p()).norm() <= 0.5 * goal_.tolerance) {
     c.kind = StepCommand::Kind::kStand;
     c.reason = "reached_goal";
     return c;

@@ -13,6 +13,7 @@ std::string GuidanceOptions::Validate() const {
   if (!(deadline_ms > 0)) return "deadline_ms: must be > 0";
   if (!(max_deadline_ms >= deadline_ms)) return "max_deadline_ms: must be >= deadline_ms";
   if (max_untrusted_steps < 1) return "max_untrusted_steps: must be >= 1";
+  if (!(arrival_fraction > 0 && arrival_fraction <= 1)) return "arrival_fraction: must be in (0, 1]";
   if (!(boundary_gain >= 0 && boundary_gain <= 1)) return "boundary_gain: must be in [0, 1]";
   if (!(boundary_max_offset >= 0 && boundary_max_yaw >= 0)) return "boundary_max_*: must be >= 0";
   if (!(max_view_range > 0)) return "max_view_range: must be > 0";
@@ -161,7 +162,8 @@ StepCommand Guidance::NextStep(Foot stance, CycleTiming* timing) {
 
   untrusted_steps_ = trusted_this_step_ ? 0 : untrusted_steps_ + 1;
   trusted_this_step_ = false;
-  if ((goal_F - centre_F).norm() <= mission_.goal.tolerance && waypoints_F.empty()) {
+  const double tolerance = options_.arrival_fraction * mission_.goal.tolerance;
+  if ((goal_F - centre_F).norm() <= tolerance && waypoints_F.empty()) {
     c.reason = "reached_goal";
     plan_ = {};
     plan_.status = PlanResult::Status::kFound;
@@ -178,7 +180,7 @@ StepCommand Guidance::NextStep(Foot stance, CycleTiming* timing) {
   req.swing_pose = swing_F_;
   req.swing_z = swing_z_F_;
   req.goal = goal_F;
-  req.goal_tolerance = mission_.goal.tolerance;
+  req.goal_tolerance = tolerance;
   req.waypoints = waypoints_F;
   req.obstacles = map_.obstacles();
   if (mission_.area.size() >= 3) req.area_F = ToFoot(mission_.area);

@@ -27,6 +27,7 @@ struct GuidanceOptions {
   double boundary_max_offset = 0.15;  // m, larger disagreements with the known area are not corrections
   double boundary_max_yaw = 0.08;     // rad
   double max_view_range = 5.0;      // m, the floor seen beyond this is not "seen empty" (map removal)
+  double arrival_fraction = 0.5;    // aim within this share of the goal tolerance: dead reckoning drifts
   std::string Validate() const;
 };
 

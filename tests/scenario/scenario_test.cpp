@@ -45,8 +45,8 @@ TEST_P(ShippedScenario, EndsAsItsScenarioExpectsWithoutCollision) {
 }
 
 INSTANTIATE_TEST_SUITE_P(All, ShippedScenario, ::testing::ValuesIn(ShippedScenarios()),
-                         [](const auto& info) {
-                           std::string n = info.param;
+                         [](const auto& p) {
+                           std::string n = p.param;
                            for (char& c : n)
                              if (c == '-') c = '_';
                            return n;

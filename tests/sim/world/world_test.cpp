@@ -43,6 +43,12 @@ StepCommand Step(double length, double side, double swing_height) {
   return c;
 }
 
+RunnerOptions Headless() {
+  RunnerOptions o;
+  o.images_in_snapshot = false;
+  return o;
+}
+
 TEST(World, StepLandsWhereCommandedWithinFootNoise) {
   Scenario s = EmptyScenario();
   s.noise.foot_sigma = 0.003;
@@ -137,7 +143,7 @@ TEST(Runner, BlindWalkerIntoABoxEndsInCollision) {
   const auto start = guidance::Pose2{s.start_x, s.start_y, s.start_yaw};
   const Eigen::Vector2d p = start.Apply({1.5, 0.0});
   s.obstacles.push_back(Box("box", p.x(), p.y(), 0.4, 0.5, 0.45));
-  Runner r(s, Robot("johnnie"));  // no factory: the nominal walker
+  Runner r(s, Robot("johnnie"), Headless());  // no factory: the nominal walker
   while (r.Tick()) {
   }
   const auto res = r.Result();
@@ -148,7 +154,7 @@ TEST(Runner, BlindWalkerIntoABoxEndsInCollision) {
 }
 
 TEST(Runner, NominalWalkerReachesTheGoalOnAnEmptyFloor) {
-  Runner r(EmptyScenario(), Robot("johnnie"));
+  Runner r(EmptyScenario(), Robot("johnnie"), Headless());
   while (r.Tick()) {
   }
   const auto res = r.Result();
@@ -167,12 +173,14 @@ TEST(Runner, EventsAddAndRemoveObstaclesAtAStepAndATime) {
   remove.at_time_s = 3.0;
   remove.remove = "late";
   s.events = {add, remove};
-  Runner r(s, Robot("johnnie"));
+  Runner r(s, Robot("johnnie"), Headless());
   bool seen = false, gone_after = false;
   while (r.Tick()) {
     const auto snap = r.Latest();
     const bool present = snap->truth && !snap->truth->obstacles.empty();
-    if (snap->step < 2 && snap->t < 0.9 * s.events[1].at_time_s.value()) EXPECT_FALSE(present) << snap->t;
+    if (snap->step < 2 && snap->t < 0.9 * s.events[1].at_time_s.value()) {
+      EXPECT_FALSE(present) << snap->t;
+    }
     if (present) seen = true;
     if (snap->t > 3.0 + 1e-9) gone_after = !present;
   }
