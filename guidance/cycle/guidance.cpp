@@ -14,6 +14,7 @@ std::string GuidanceOptions::Validate() const {
   if (!(max_deadline_ms >= deadline_ms)) return "max_deadline_ms: must be >= deadline_ms";
   if (max_untrusted_steps < 1) return "max_untrusted_steps: must be >= 1";
   if (!(arrival_fraction > 0 && arrival_fraction <= 1)) return "arrival_fraction: must be in (0, 1]";
+  if (!(weak_confirmation_factor >= 1)) return "weak_confirmation_factor: must be >= 1";
   if (!(boundary_gain >= 0 && boundary_gain <= 1)) return "boundary_gain: must be in [0, 1]";
   if (!(boundary_max_offset >= 0 && boundary_max_yaw >= 0)) return "boundary_max_*: must be >= 0";
   if (!(max_view_range > 0)) return "max_view_range: must be > 0";
@@ -73,6 +74,38 @@ Polygon2 Guidance::VisibleFloor(const Frame& f) const {
   return pts.size() >= 3 ? ConvexHull(pts) : Polygon2{};
 }
 
+std::vector<Obstacle> Guidance::Plausible(const std::vector<Obstacle>& observed) const {
+  // The feet stand where they stand: an observation whose base covers a foot is wrong (typically an
+  // obstacle cut by the image's lower edge). One that is only partly in view adds nothing to a track
+  // the map already has; it would only spoil its size. Either kind, when it lies on a known track,
+  // still says the obstacle is there: the track is confirmed with a weak copy of itself, so that the
+  // map does not take it for gone.
+  const Polygon2 feet[2] = {RectangleCorners({0, 0}, 0, robot_.foot.length, robot_.foot.width),
+                            RectangleCorners(swing_F_.p(), swing_F_.yaw, robot_.foot.length, robot_.foot.width)};
+  std::vector<Obstacle> out;
+  std::vector<int> confirmed;
+  for (const auto& o : observed) {
+    const Polygon2 base = RectangleCorners(o.pose.p(), o.pose.yaw, o.length, o.width);
+    const bool on_feet = ConvexDistance(base, feet[0]) == 0.0 || ConvexDistance(base, feet[1]) == 0.0;
+    const Obstacle* track = nullptr;
+    for (const auto& t : map_.obstacles())
+      if (ConvexDistance(base, RectangleCorners(t.pose.p(), t.pose.yaw, t.length, t.width)) < 0.1) track = &t;
+    if (!on_feet && (o.fully_visible || !track)) {
+      out.push_back(o);
+      continue;
+    }
+    if (track && std::find(confirmed.begin(), confirmed.end(), track->id) == confirmed.end()) {
+      Obstacle weak = *track;
+      weak.sigma_pos *= options_.weak_confirmation_factor;
+      weak.sigma_size *= options_.weak_confirmation_factor;
+      weak.sigma_yaw *= options_.weak_confirmation_factor;
+      out.push_back(weak);
+      confirmed.push_back(track->id);
+    }
+  }
+  return out;
+}
+
 CycleTiming Guidance::OnFrame(const Frame& frame) {
   CycleTiming timing;
   if (!frame.steady) return timing;
@@ -85,7 +118,7 @@ CycleTiming Guidance::OnFrame(const Frame& frame) {
   if (!obs.flags.Trusted()) return timing;  // nothing from an untrusted frame enters the map
   free_region_F_ = obs.free_region;
   MapObservation m;
-  m.obstacles = obs.obstacles;
+  m.obstacles = Plausible(obs.obstacles);
   m.visible_F = VisibleFloor(frame);
   m.free_region_F = obs.free_region;
   for (const auto& e : obs.boundary_F) m.boundary_F.insert(m.boundary_F.end(), {e[0], e[1]});

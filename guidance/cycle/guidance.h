@@ -27,6 +27,7 @@ struct GuidanceOptions {
   double boundary_max_offset = 0.15;  // m, larger disagreements with the known area are not corrections
   double boundary_max_yaw = 0.08;     // rad
   double max_view_range = 5.0;      // m, the floor seen beyond this is not "seen empty" (map removal)
+  double weak_confirmation_factor = 10.0;  // sigma scale of a track's copy that only confirms it is there
   double arrival_fraction = 0.5;    // aim within this share of the goal tolerance: dead reckoning drifts
   std::string Validate() const;
 };
@@ -57,6 +58,7 @@ class Guidance final : public StepSource {
 
  private:
   void CorrectFromBoundary(const Observation& obs);
+  std::vector<Obstacle> Plausible(const std::vector<Obstacle>& observed) const;
   Polygon2 ToFoot(const Polygon2& poly_W) const;
   Polygon2 VisibleFloor(const Frame& frame) const;
 
