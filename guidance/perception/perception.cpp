@@ -126,7 +126,8 @@ Observation Perceive(const Frame& frame, const RobotModel& robot, const Percepti
   cv::Scalar mean, sd;
   cv::meanStdDev(frame.left, mean, sd);
   obs.mean_gray = mean[0];
-  if (mean[0] < o.quality.min_mean_gray || sd[0] < o.quality.min_contrast) {
+  // A bright, even image is an empty floor, not a fault: only a dark and even one is (lens cap, no light).
+  if (mean[0] < o.quality.min_mean_gray || (sd[0] < o.quality.min_contrast && mean[0] < 2 * o.quality.min_mean_gray)) {
     obs.flags.too_dark = true;
     obs.messages.push_back("image: too dark or without contrast (mean " + std::to_string(mean[0]) + ", std " +
                            std::to_string(sd[0]) + ")");

@@ -17,7 +17,7 @@ namespace guidance::perception {
 
 struct QualityOptions {
   double min_mean_gray = 35.0;       // darker frames are not analysed
-  double min_contrast = 12.0;        // std of gray below this: nothing to see (lens cap, darkness, fog)
+  double min_contrast = 12.0;        // std of gray below this in a dim image (mean < 2 min_mean_gray): nothing to see
   double max_blur_sigma_px = 2.0;    // estimated edge blur above this: too blurred to trust
   int blur_sample_step = 7;          // every n-th edge point enters the blur estimate
   double max_camera_height_m = 5.0;  // a camera pose above this (or below min) makes no sense
