@@ -15,6 +15,7 @@ std::string GuidanceOptions::Validate() const {
   if (max_untrusted_steps < 1) return "max_untrusted_steps: must be >= 1";
   if (!(arrival_fraction > 0 && arrival_fraction <= 1)) return "arrival_fraction: must be in (0, 1]";
   if (!(weak_confirmation_factor >= 1)) return "weak_confirmation_factor: must be >= 1";
+  if (!(unmeasured_sigma > 0)) return "unmeasured_sigma: must be > 0";
   if (!(boundary_gain >= 0 && boundary_gain <= 1)) return "boundary_gain: must be in [0, 1]";
   if (!(boundary_max_offset >= 0 && boundary_max_yaw >= 0)) return "boundary_max_*: must be >= 0";
   if (!(max_view_range > 0)) return "max_view_range: must be > 0";
@@ -90,7 +91,10 @@ std::vector<Obstacle> Guidance::Plausible(const std::vector<Obstacle>& observed)
     const Obstacle* track = nullptr;
     for (const auto& t : map_.obstacles())
       if (ConvexDistance(base, RectangleCorners(t.pose.p(), t.pose.yaw, t.length, t.width)) < 0.1) track = &t;
-    if (!on_feet && (o.fully_visible || !track)) {
+    // Perception marks a height it could not measure with a large sigma: over a known track that is
+    // a poorer view of the same obstacle (near stairs, typically), not a new one.
+    const bool vague = o.sigma_size >= options_.unmeasured_sigma;
+    if (!on_feet && ((o.fully_visible && !vague) || !track)) {
       out.push_back(o);
       continue;
     }

@@ -27,7 +27,8 @@ struct GuidanceOptions {
   double boundary_max_offset = 0.15;  // m, larger disagreements with the known area are not corrections
   double boundary_max_yaw = 0.08;     // rad
   double max_view_range = 5.0;      // m, the floor seen beyond this is not "seen empty" (map removal)
-  double weak_confirmation_factor = 10.0;  // sigma scale of a track's copy that only confirms it is there
+  double weak_confirmation_factor = 10.0;
+  double unmeasured_sigma = 0.25;   // m, an observation's sigma_size from which its size counts as not measured  // sigma scale of a track's copy that only confirms it is there
   double arrival_fraction = 0.5;    // aim within this share of the goal tolerance: dead reckoning drifts
   std::string Validate() const;
 };
