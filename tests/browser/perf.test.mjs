@@ -26,7 +26,8 @@ const report = {};
 const GOALS = [[6.0, 0.0], [0.5, 0.0]];
 
 before(async () => {
-  daemon = await startDaemon(cfg, { speed: 0, scenario: path.join(cfg.repo, 'sim/scenarios/empty-floor.json'), log: 'guidanced-perf.log' });
+  // The page is measured, not the guidance: the blind walker keeps the steps coming fastest.
+  daemon = await startDaemon(cfg, { speed: 0, scenario: path.join(cfg.repo, 'sim/scenarios/empty-floor.json'), extra: ['--walker', 'nominal'], log: 'guidanced-perf.log' });
   browser = await launch(cfg);
   ({ page } = await openDashboard(browser, daemon.base));
   cdp = await page.context().newCDPSession(page);
