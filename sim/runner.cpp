@@ -40,6 +40,9 @@ struct Runner::Impl {
   StepCommand command;
   bool ended = false;
   int last_estimate_step = -1;
+  int published_step = -1;  // what latest_result was copied at
+  size_t published_stops = 0;
+  std::string published_outcome;
   std::vector<bool> event_done;
   RunResult result;
   std::vector<double> perception_ms, planning_ms, cycle_ms;
@@ -74,6 +77,7 @@ struct Runner::Impl {
     perception_ms.clear(), planning_ms.clear(), cycle_ms.clear();
     approach.reset();
     last_estimate_step = -1;
+    published_step = -1, published_stops = 0, published_outcome.clear();
     wall_start = Clock::now();
     {
       std::lock_guard lock(mu);
@@ -351,11 +355,19 @@ struct Runner::Impl {
     }
     s->left = left, s->right = right, s->image_seq = image_seq, s->image_X_FC = image_X_FC;
     if (world) s->camera = world->Camera();
-    RunResult snapshot_result = result;
-    Finalise(snapshot_result);
+    // The result grows with the run: copy it when it can have changed (a step, a stop, the end),
+    // not on every frame.
+    const bool result_changed = step != published_step || result.stops.size() != published_stops || ended ||
+                                result.outcome != published_outcome;
+    std::optional<RunResult> snapshot_result;
+    if (result_changed) {
+      snapshot_result = result;
+      Finalise(*snapshot_result);
+      published_step = step, published_stops = result.stops.size(), published_outcome = result.outcome;
+    }
     std::lock_guard lock(mu);
     latest = std::move(s);
-    latest_result = std::move(snapshot_result);
+    if (snapshot_result) latest_result = std::move(*snapshot_result);
   }
 
   void Finalise(RunResult& r) const {
