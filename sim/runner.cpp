@@ -173,6 +173,16 @@ struct Runner::Impl {
     return {};
   }
 
+  // The truth's judgement of arrival: the point between both soles within the goal's tolerance.
+  bool AtGoal() const {
+    return (world->Centre() - Eigen::Vector2d(scenario->goal_x, scenario->goal_y)).norm() <= scenario->goal_tolerance;
+  }
+
+  // Floor distance from the stance foot's origin to a base polygon given in S_F (0 inside).
+  static double DistanceFromOrigin(const guidance::Polygon2& poly) {
+    return guidance::PointInPolygon(poly, {0, 0}) ? 0.0 : guidance::DistanceToBoundary(poly, {0, 0});
+  }
+
   void RecordEstimates() {
     if (step == last_estimate_step) return;  // one entry per step, also while standing
     last_estimate_step = step;
@@ -184,7 +194,7 @@ struct Runner::Impl {
       e.step = step;
       e.cls = guidance::Name(est.cls);
       const auto poly = guidance::RectangleCorners(est.pose.p(), est.pose.yaw, est.length, est.width);
-      e.distance = guidance::PointInPolygon(poly, {0, 0}) ? 0.0 : guidance::DistanceToBoundary(poly, {0, 0});
+      e.distance = DistanceFromOrigin(poly);
       e.size = {est.length, est.width, est.height};
       if (const SimObstacle* o = Match(est)) {
         const auto tru = TrueObstacle(*o, *robot);
@@ -192,7 +202,7 @@ struct Runner::Impl {
         e.true_class = guidance::Name(tru.cls);
         guidance::Polygon2 tpoly;
         for (const auto& p : BaseFootprint(*o)) tpoly.push_back(X_FW.Apply(p));
-        e.true_distance = guidance::PointInPolygon(tpoly, {0, 0}) ? 0.0 : guidance::DistanceToBoundary(tpoly, {0, 0});
+        e.true_distance = DistanceFromOrigin(tpoly);
         e.true_size = {tru.length, tru.width, tru.height};
       }
       if (e.obstacle.empty()) e.true_class = "none";
@@ -235,8 +245,7 @@ struct Runner::Impl {
       boundary_t = t + StepDuration();
       if (command.reason == "reached_goal") {
         // The guidance believes it has arrived; the truth decides (else it stands until the limits).
-        if ((world->Centre() - Eigen::Vector2d(scenario->goal_x, scenario->goal_y)).norm() <= scenario->goal_tolerance)
-          End("reached_goal");
+        if (AtGoal()) End("reached_goal");
         return;
       }
       if (mode != Mode::kBlocked) {
@@ -277,8 +286,7 @@ struct Runner::Impl {
       return;
     }
     source->OnStepDone(out.odometry);
-    const Eigen::Vector2d goal(scenario->goal_x, scenario->goal_y);
-    if ((world->Centre() - goal).norm() <= scenario->goal_tolerance) End("reached_goal");
+    if (AtGoal()) End("reached_goal");
   }
 
   void CheckLimits() {
