@@ -12,6 +12,7 @@ std::string GuidanceOptions::Validate() const {
     if (!e.empty()) return e;
   if (!(deadline_ms > 0)) return "deadline_ms: must be > 0";
   if (!(max_deadline_ms >= deadline_ms)) return "max_deadline_ms: must be >= deadline_ms";
+  if (budget_nodes < 0) return "budget_nodes: must be >= 0";
   if (max_untrusted_steps < 1) return "max_untrusted_steps: must be >= 1";
   if (!(arrival_fraction > 0 && arrival_fraction <= 1)) return "arrival_fraction: must be in (0, 1]";
   if (!(weak_confirmation_factor >= 1)) return "weak_confirmation_factor: must be >= 1";
@@ -41,7 +42,7 @@ Guidance::Guidance(RobotModel robot, Mission mission, GuidanceOptions options)
   stance_ = mission_.first_stance;
   X_WF_ = mission_.start.Compose({0, stance_ == Foot::kRight ? -h : h, 0});
   swing_F_ = {0, Side(Other(stance_)) * robot_.stance_width, 0};
-  deadline_ms_ = options_.deadline_ms;
+  limit_scale_ = 1.0;
 }
 
 void Guidance::SetGoal(const Goal& goal) {
@@ -221,14 +222,21 @@ StepCommand Guidance::NextStep(Foot stance, CycleTiming* timing) {
   req.waypoints = waypoints_F;
   req.obstacles = map_.obstacles();
   if (mission_.area.size() >= 3) req.area_F = ToFoot(mission_.area);
-  req.deadline_ms = deadline_ms_;
-  plan_ = PlanSteps(req, robot_, options_.planner);
+  PlannerOptions planner = options_.planner;
+  if (options_.budget_nodes > 0) {
+    req.deadline_ms = 0.0;
+    planner.max_nodes = static_cast<long>(options_.budget_nodes * limit_scale_);
+  } else {
+    req.deadline_ms = options_.deadline_ms * limit_scale_;
+  }
+  plan_ = PlanSteps(req, robot_, planner);
   if (timing) timing->planning_ms = plan_.planning_ms;
 
   using S = PlanResult::Status;
   if (plan_.steps.empty()) {
     if (plan_.status == S::kDeadline) {
-      deadline_ms_ = std::min(options_.max_deadline_ms, 2 * deadline_ms_);  // stand, search longer next time
+      // Stand and search longer next time.
+      limit_scale_ = std::min(options_.max_deadline_ms / options_.deadline_ms, 2 * limit_scale_);
       c.reason = "planning_deadline";
     } else if (plan_.status == S::kInvalidInput) {
       c.reason = "invalid_input";
@@ -238,7 +246,7 @@ StepCommand Guidance::NextStep(Foot stance, CycleTiming* timing) {
     }
     return last_command_ = c;
   }
-  deadline_ms_ = options_.deadline_ms;
+  limit_scale_ = 1.0;
   const PlannedStep& s = plan_.steps.front();
   c.kind = StepCommand::Kind::kStep;
   c.swing = s.foot;

@@ -22,13 +22,17 @@ struct GuidanceOptions {
   GazeOptions gaze;
   double deadline_ms = 50.0;        // planning time per step before the robot must be told (seed 001 section 4)
   double max_deadline_ms = 800.0;   // after a missed deadline the robot stands and searches again, doubling up to this
+  // > 0: the planning limit per step is this many node expansions instead of deadline_ms, doubled after a
+  // miss like the deadline (by at most max_deadline_ms / deadline_ms). Headless runs use it so that a run
+  // is the same on a loaded machine as on an idle one; a robot uses the wall-clock deadline.
+  long budget_nodes = 0;
   int max_untrusted_steps = 3;      // steps in a row without a trusted frame before it stops (perception_failure)
   double boundary_gain = 0.5;       // share of the seen-boundary pose correction applied per step (0: odometry only)
   double boundary_max_offset = 0.15;  // m, larger disagreements with the known area are not corrections
   double boundary_max_yaw = 0.08;     // rad
   double max_view_range = 5.0;      // m, the floor seen beyond this is not "seen empty" (map removal)
-  double weak_confirmation_factor = 10.0;
-  double unmeasured_sigma = 0.25;   // m, an observation's sigma_size from which its size counts as not measured  // sigma scale of a track's copy that only confirms it is there
+  double weak_confirmation_factor = 10.0;  // sigma scale of a track's copy that only confirms it is there
+  double unmeasured_sigma = 0.25;   // m, an observation's sigma_size from which its size counts as not measured
   double arrival_fraction = 0.5;    // aim within this share of the goal tolerance: dead reckoning drifts
   std::string Validate() const;
 };
@@ -80,7 +84,7 @@ class Guidance final : public StepSource {
   PlanResult plan_;
   StepCommand last_command_;
   Gaze gaze_;
-  double deadline_ms_;
+  double limit_scale_ = 1.0;  // the deadline (or node budget) grows by this after missed deadlines
   int untrusted_steps_ = 0;
   bool trusted_this_step_ = false;
   // Latest analysed frame, for the snapshot.

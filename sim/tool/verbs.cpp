@@ -93,7 +93,7 @@ int Run(const std::vector<std::string>& in) {
     if (!v || *v < 1 || *v > 100000) return Fail("--max-steps: expected an integer in [1, 100000]");
     run->scenario.max_steps = static_cast<int>(*v);
   }
-  const auto factory = sim::MakeSourceFactory(a.Get("--walker", "guidance"), &error);
+  const auto factory = sim::MakeSourceFactory(a.Get("--walker", "guidance"), &error, sim::kHeadlessBudgetNodes);
   if (!error.empty()) return Fail(error);
   const RunResult r = RunOne(run->scenario, run->robot, factory, !a.Has("--quiet"));
   const std::string text = ToJson(r).dump(2) + "\n";
@@ -136,7 +136,7 @@ int Batch(const std::vector<std::string>& in) {
     shard = *i, shards = *n;
   }
   std::string error;
-  const auto factory = sim::MakeSourceFactory(a.Get("--walker", "guidance"), &error);
+  const auto factory = sim::MakeSourceFactory(a.Get("--walker", "guidance"), &error, sim::kHeadlessBudgetNodes);
   if (!error.empty()) return Fail(error);
 
   // Every (scenario, seed) pair in a fixed order; a shard takes every shards-th one.
@@ -224,7 +224,7 @@ int Render(const std::vector<std::string>& in) {
     if (!v || *v < 0) return Fail("--seed: expected a non-negative integer");
     run->scenario.noise.seed = static_cast<unsigned long>(*v);
   }
-  const auto factory = sim::MakeSourceFactory(a.Get("--walker", "guidance"), &error);
+  const auto factory = sim::MakeSourceFactory(a.Get("--walker", "guidance"), &error, sim::kHeadlessBudgetNodes);
   if (!error.empty()) return Fail(error);
   const fs::path out = a.Get("--out", ".");
   std::error_code ec;

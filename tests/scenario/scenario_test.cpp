@@ -6,7 +6,9 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cmath>
+#include <thread>
 #include <string>
 #include <vector>
 
@@ -21,7 +23,7 @@ RunResult RunShipped(const std::string& name, Scenario* scenario_out = nullptr) 
   std::string error;
   RunnerOptions o;
   o.images_in_snapshot = false;
-  Runner runner(*s.value, *r.value, o, MakeSourceFactory("guidance", &error));
+  Runner runner(*s.value, *r.value, o, MakeSourceFactory("guidance", &error, kHeadlessBudgetNodes));
   while (runner.Tick()) {
   }
   if (scenario_out) *scenario_out = *s.value;
@@ -86,6 +88,43 @@ TEST(Seed001, BartStopsInFrontOfTheBoxAndGoesOnWhenItIsRemoved) {
   bool stopped_and_resumed = false;
   for (const auto& s : r.stops) stopped_and_resumed |= s.reason == "no_feasible_sequence" && s.resumed_step.has_value();
   EXPECT_TRUE(stopped_and_resumed);
+}
+
+// Headless runs bound the planning by node expansions, not wall time: the same seed gives the same run
+// step for step however loaded the machine is. Johnnie's planning hits its limit on most of the first
+// steps of seed 000 (a wall-clock deadline there would cut it elsewhere under the load below).
+RunResult RunDefaultSteps(int max_steps) {
+  auto s = LoadShippedScenario(kDefaultScenario);
+  auto r = LoadRobotModel(s.value->robot_model);
+  s.value->max_steps = max_steps;
+  std::string error;
+  RunnerOptions o;
+  o.images_in_snapshot = false;
+  Runner runner(*s.value, *r.value, o, MakeSourceFactory("guidance", &error, kHeadlessBudgetNodes));
+  while (runner.Tick()) {
+  }
+  return runner.Result();
+}
+
+TEST(Headless, SameSeedSameFootholdsUnderLoad) {
+  const RunResult a = RunDefaultSteps(12);
+  std::atomic<bool> stop{false};
+  std::vector<std::thread> load;
+  for (int k = 0; k < 3; ++k)
+    load.emplace_back([&stop] {
+      volatile double x = 0;
+      while (!stop.load()) x = x + 1.0;
+    });
+  const RunResult b = RunDefaultSteps(12);
+  stop = true;
+  for (auto& t : load) t.join();
+  ASSERT_EQ(a.footholds.size(), b.footholds.size());
+  ASSERT_GE(a.footholds.size(), 10u);
+  for (size_t i = 0; i < a.footholds.size(); ++i) {
+    EXPECT_EQ(a.footholds[i].primitive, b.footholds[i].primitive) << "step " << i;
+    EXPECT_EQ(a.footholds[i].x, b.footholds[i].x) << "step " << i;
+    EXPECT_EQ(a.footholds[i].y, b.footholds[i].y) << "step " << i;
+  }
 }
 
 }  // namespace

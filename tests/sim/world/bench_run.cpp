@@ -12,7 +12,7 @@ void RunScenario(benchmark::State& state, const char* walker) {
   auto s = sim::LoadShippedScenario(sim::kDefaultScenario);
   auto r = sim::LoadRobotModel(s.value->robot_model);
   std::string error;
-  const auto factory = sim::MakeSourceFactory(walker, &error);
+  const auto factory = sim::MakeSourceFactory(walker, &error, sim::kHeadlessBudgetNodes);
   int steps = 0;
   for (auto _ : state) {
     sim::RunnerOptions o;
