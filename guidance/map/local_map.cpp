@@ -42,6 +42,7 @@ bool InsideWithMargin(const Polygon2& poly, const Eigen::Vector2d& p, double mar
 
 std::string MapOptions::Validate() const {
   if (!(match_distance > 0) || !std::isfinite(match_distance)) return "map: match_distance must be > 0 m";
+  if (!(size_gate >= 0) || !std::isfinite(size_gate)) return "map: size_gate must be >= 0 m";
   if (!(gate_sigmas >= 0) || !std::isfinite(gate_sigmas)) return "map: gate_sigmas must be >= 0";
   if (misses_to_remove < 1) return "map: misses_to_remove must be >= 1";
   if (!(view_margin >= 0) || !std::isfinite(view_margin)) return "map: view_margin must be >= 0 m";
@@ -126,14 +127,35 @@ MapUpdateStats LocalMap::Update(const MapObservation& obs) {
       if (std::abs(dyaw) > kPi / 2) a.pose.yaw = WrapAngle(a.pose.yaw + kPi);
       dyaw = WrapAngle(a.pose.yaw - t.pose.yaw);
     }
+    if (a.fully_visible && t.fully_visible) {
+      const double gate = options_.size_gate + options_.gate_sigmas * std::hypot(t.sigma_size, a.sigma_size);
+      if (std::abs(a.length - t.length) > gate || std::abs(a.width - t.width) > gate) {
+        // When unsure, the larger footprint: a piece seen at the edge leaves the track as it was, a
+        // fuller view replaces a sliver.
+        if (a.length * a.width > t.length * t.width) {
+          const int id = t.id;
+          t = a;
+          t.id = id;
+          t.sigma_pos = std::max(t.sigma_pos, options_.min_sigma_pos);
+          t.sigma_size = std::max(t.sigma_size, options_.min_sigma_size);
+          t.sigma_yaw = std::max(t.sigma_yaw, options_.min_sigma_yaw);
+        }
+        --stats.fused;
+        ++stats.confirmed;
+        continue;
+      }
+    }
     double s_pos = 0, s_yaw = 0, s_size = 0;
     t.pose.x = Fuse(t.pose.x, t.sigma_pos, a.pose.x, a.sigma_pos, &s_pos, options_.min_sigma_pos);
     t.pose.y = Fuse(t.pose.y, t.sigma_pos, a.pose.y, a.sigma_pos, &s_pos, options_.min_sigma_pos);
     t.z = Fuse(t.z, t.sigma_pos, a.z, a.sigma_pos, &s_pos, options_.min_sigma_pos);
     t.pose.yaw = WrapAngle(t.pose.yaw + Fuse(0.0, t.sigma_yaw, dyaw, a.sigma_yaw, &s_yaw, options_.min_sigma_yaw));
     // A partly visible observation only bounds the size from below; it does not refine it.
-    if (a.fully_visible || !t.fully_visible) {
-      if (a.fully_visible == t.fully_visible) {
+    if (!a.fully_visible && !t.fully_visible) {
+      t.length = std::max(t.length, a.length), t.width = std::max(t.width, a.width);
+      t.height = std::max(t.height, a.height);
+    } else if (a.fully_visible) {
+      if (t.fully_visible) {
         t.length = Fuse(t.length, t.sigma_size, a.length, a.sigma_size, &s_size, options_.min_sigma_size);
         t.width = Fuse(t.width, t.sigma_size, a.width, a.sigma_size, &s_size, options_.min_sigma_size);
         t.height = Fuse(t.height, t.sigma_size, a.height, a.sigma_size, &s_size, options_.min_sigma_size);

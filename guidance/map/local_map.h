@@ -15,9 +15,13 @@ struct MapOptions {
   // gate_sigmas times the combined position uncertainty (m), and their classes are compatible.
   double match_distance = 0.25;  // m
   double gate_sigmas = 3.0;      // 1
-  // Removal: a track whose base centre lies inside the visible region (shrunk by view_margin) but which
-  // no observation confirmed for misses_to_remove successive updates is removed; inside the free region
-  // (seen obstacle-free floor) one miss is enough.
+  // Two full views of one obstacle agree in size within this plus gate_sigmas times their combined size
+  // uncertainty (m). An observation on a track that disagrees more confirms the track is there; the
+  // larger footprint of the two is kept (a piece seen at the image's edge does not shrink a track).
+  double size_gate = 0.10;       // m
+  // Removal: a track whose footprint lies inside the visible region (shrunk by view_margin) but which
+  // no observation confirmed for misses_to_remove successive updates is removed; with its base centre
+  // inside the free region (seen obstacle-free floor) one miss is enough.
   int misses_to_remove = 2;
   double view_margin = 0.05;     // m, tolerance for the visible region's edge
   // Uncertainty growth per step by odometry noise (seed 000 section 2, dead reckoning).
@@ -43,6 +47,7 @@ struct MapObservation {
 struct MapUpdateStats {
   int added = 0;
   int fused = 0;
+  int confirmed = 0;  // matched a track but disagreed in size: the track kept as it was
   int removed = 0;
   std::vector<int> removed_ids;
 };

@@ -61,6 +61,56 @@ TEST(LocalMap, BoxYawAmbiguityByPiAndHalfPi) {
   EXPECT_NEAR(map.obstacles()[0].width, 0.5, 1e-9);
 }
 
+// A barrier 0.8 m wide, then a close-up full view of a 0.02 m piece of it (the rest cut off): the piece
+// confirms the track but must not shrink it; a fuller view of a sliver track replaces it.
+TEST(LocalMap, AViewThatDisagreesInSizeKeepsTheLargerFootprint) {
+  LocalMap map;
+  MapObservation a;
+  a.visible_F = Rect(0.1, 4, -1.5, 1.5);
+  Obstacle barrier = Obs(0.5, 0.0, 0.0, 0.01, ObstacleClass::kStepOver);
+  barrier.length = 0.04, barrier.width = 0.80, barrier.height = 0.08;
+  a.obstacles = {barrier};
+  map.Update(a);
+  Obstacle piece = barrier;
+  piece.pose.y = 0.2, piece.width = 0.02, piece.sigma_pos = piece.sigma_size = 0.002;
+  a.obstacles = {piece};
+  const MapUpdateStats s = map.Update(a);
+  EXPECT_EQ(s.confirmed, 1);
+  EXPECT_EQ(s.fused, 0);
+  ASSERT_EQ(map.obstacles().size(), 1u);
+  EXPECT_NEAR(map.obstacles()[0].width, 0.80, 1e-12);
+  EXPECT_NEAR(map.obstacles()[0].pose.y, 0.0, 1e-12);
+
+  LocalMap boxes;
+  Obstacle sliver = Obs(1.0, 0.0, 0.0, 0.01);
+  sliver.length = 0.012;  // a box's front face taken for the whole box
+  a.obstacles = {sliver};
+  boxes.Update(a);
+  a.obstacles = {Obs(1.19, 0.0, 0.0, 0.01)};  // the whole 0.4 x 0.5 box
+  boxes.Update(a);
+  ASSERT_EQ(boxes.obstacles().size(), 1u);
+  EXPECT_NEAR(boxes.obstacles()[0].length, 0.4, 1e-12);
+  EXPECT_NEAR(boxes.obstacles()[0].pose.x, 1.19, 1e-12);
+  EXPECT_EQ(boxes.obstacles()[0].id, 0);
+}
+
+// Two views that each see only part of a box bound its size from below: the track takes the larger.
+TEST(LocalMap, PartialViewsBoundTheSizeFromBelow) {
+  LocalMap map;
+  MapObservation a;
+  Obstacle p1 = Obs(2.0, 0.0, 0.0, 0.01);
+  p1.fully_visible = false, p1.length = 0.30, p1.width = 0.20;
+  Obstacle p2 = p1;
+  p2.length = 0.10, p2.width = 0.45;
+  a.obstacles = {p1};
+  map.Update(a);
+  a.obstacles = {p2};
+  map.Update(a);
+  ASSERT_EQ(map.obstacles().size(), 1u);
+  EXPECT_NEAR(map.obstacles()[0].length, 0.30, 1e-12);
+  EXPECT_NEAR(map.obstacles()[0].width, 0.45, 1e-12);
+}
+
 TEST(LocalMap, KeepsOutOfViewRemovesWhenSeenEmpty) {
   MapOptions opt;
   opt.misses_to_remove = 2;
