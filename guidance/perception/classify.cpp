@@ -17,6 +17,8 @@ std::string ClassifyOptions::Validate() const {
   if (!(min_rise_m > 0 && min_depth_m > 0)) return "min_rise_m, min_depth_m: must be > 0";
   if (!(max_length_m > 0 && max_height_m > 0)) return "max_length_m, max_height_m: must be > 0";
   if (!(min_base_length_m >= 0)) return "min_base_length_m: must be >= 0";
+  if (!(corner_piece_m >= 0) || !(corner_share >= 0 && corner_share < 1)) return "corner_piece_m, corner_share: must be >= 0 (share < 1)";
+  if (!(unseen_depth_m >= 0)) return "unseen_depth_m: must be >= 0";
   if (!(unknown_height_m > 0)) return "unknown_height_m: must be > 0";
   if (!(max_range_m > 0)) return "max_range_m: must be > 0";
   if (!(unknown_sigma_m > 0)) return "unknown_sigma_m: must be > 0";
@@ -289,6 +291,7 @@ std::vector<ObjectModel> ClassifyObjects(const SceneAnalysis& scene, const Camer
     const Eigen::Vector2d d1 = (longest->B - longest->A).normalized();
     std::vector<FloorSeg> g1, g2;
     bool rect = true;
+    double odd_len = 0, odd_max = 0;  // base pieces neither parallel nor orthogonal
     for (const auto& b : base) {
       if (b.len < o.min_base_length_m) continue;
       const Eigen::Vector2d db = (b.B - b.A) / b.len;
@@ -298,9 +301,11 @@ std::vector<ObjectModel> ClassifyObjects(const SceneAnalysis& scene, const Camer
       } else if (c < std::sin(o.rect_angle_rad)) {
         g2.push_back(b);
       } else {
-        rect = false;
+        odd_len += b.len;
+        odd_max = std::max(odd_max, b.len);
       }
     }
+    if (odd_max > o.corner_piece_m || odd_len > o.corner_share * total_len) rect = false;
     auto collinear = [&](const std::vector<FloorSeg>& g) {
       if (g.empty()) return true;
       const Eigen::Vector2d d = (g.front().B - g.front().A).normalized(), n(-d.y(), d.x());
@@ -380,6 +385,7 @@ std::vector<ObjectModel> ClassifyObjects(const SceneAnalysis& scene, const Camer
         extent_known = false;
       }
       if (!extent_known || !P->complete) ob.fully_visible = false;
+      if (!P->complete) T = std::max(T, std::min(hi - lo, o.unseen_depth_m));
       T = std::max(T, o.min_depth_m);
       const int steps = P->Steps();
       const double width = hi - lo;

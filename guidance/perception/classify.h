@@ -24,6 +24,14 @@ struct ClassifyOptions {
   double max_length_m = 3.0;         // larger reconstructions are rejected
   double max_height_m = 2.5;
   double min_base_length_m = 0.02;   // shorter base pieces carry no orientation
+  // A base piece at an odd angle this short, with all such pieces together at most corner_share of the
+  // base, is a corner cut off by the edge detector (a chamfer), not a sign of a round object.
+  double corner_piece_m = 0.04;
+  double corner_share = 0.1;
+  // Depth assumed behind a face whose top is not seen (an object cut by the image's edge): at least as
+  // deep as the seen side is wide, up to this; a thin sliver would let the map take the floor just
+  // behind the face for free.
+  double unseen_depth_m = 0.3;
   double unknown_height_m = 1.0;     // height reported when no edge shows it (go_around only); sigma_size says it is unknown
   double unknown_sigma_m = 0.5;      // m, sigma_size of an obstacle whose height was not measured
   double max_footprint_m = 2.0;      // a hypothesis whose footprint side exceeds this is no object (floor/room edge)
