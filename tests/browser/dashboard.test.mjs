@@ -56,10 +56,11 @@ test('the page loads with no console error and shows live data', async () => {
   assert.ok(await page.isVisible('#btn-stop'), 'STOP is visible');
 });
 
-// First, so that the walk below heads away from the scenario's obstacles (clear of the barrier).
+// First, so that the walk below turns away from the scenario's obstacles onto open floor: what is
+// tested there is Start and Stop, not the way past the barrier.
 test('a click on the floor sets a goal that the next state reports', async () => {
   await page.click('button[data-tool="goal"]');
-  const target = [4.6, 1.2];
+  const target = [0.6, 1.2];
   const p = await onCanvas(...target);
   assert.ok(p.usable, 'goal point is on the canvas');
   const seq0 = (await state()).seq;
@@ -88,8 +89,15 @@ test('Start makes the step counter rise and the camera image changes between ste
 
 test('Space stops the robot and the mode reads stopped', async () => {
   await page.locator('body').focus();
+  const before = await state();
+  assert.equal(before.mode, 'walking', `the robot walks before STOP (outcome '${before.outcome}')`);
   await page.keyboard.press('Space');
-  await page.waitForFunction(() => document.querySelector('#mode').dataset.mode === 'stopped', null, { timeout: 30000 });
+  try {
+    await page.waitForFunction(() => document.querySelector('#mode').dataset.mode === 'stopped', null, { timeout: 30000 });
+  } catch (e) {
+    const s = await state();
+    throw new Error(`mode ${s.mode} (outcome '${s.outcome}', step ${s.step}) 30 s after Space: ${e.message}`);
+  }
   const s1 = await stepText();
   await sleep(2500);
   const s2 = await stepText();
