@@ -1,3 +1,4 @@
+#include <cstdio>
 #include "guidance/map/local_map.h"
 
 #include <algorithm>
@@ -34,6 +35,11 @@ double Fuse(double a, double sa, double b, double sb, double* s_out, double min_
 
 Polygon2 Footprint(const Obstacle& o) { return RectangleCorners(o.pose.p(), o.pose.yaw, o.length, o.width); }
 
+// Inside the polygon or within margin of it.
+bool NearPolygon(const Polygon2& poly, const Eigen::Vector2d& p, double margin) {
+  return poly.size() >= 3 && (PointInPolygon(poly, p) || DistanceToBoundary(poly, p) <= margin);
+}
+
 bool InsideWithMargin(const Polygon2& poly, const Eigen::Vector2d& p, double margin) {
   return poly.size() >= 3 && PointInPolygon(poly, p) && DistanceToBoundary(poly, p) >= margin;
 }
@@ -45,6 +51,7 @@ std::string MapOptions::Validate() const {
   if (!(size_gate >= 0) || !std::isfinite(size_gate)) return "map: size_gate must be >= 0 m";
   if (!(gate_sigmas >= 0) || !std::isfinite(gate_sigmas)) return "map: gate_sigmas must be >= 0";
   if (misses_to_remove < 1) return "map: misses_to_remove must be >= 1";
+  if (settled_views < 1) return "map: settled_views must be >= 1";
   if (!(view_margin >= 0) || !std::isfinite(view_margin)) return "map: view_margin must be >= 0 m";
   for (double v : {odometry_sigma_per_m, odometry_sigma_yaw_per_rad, odometry_sigma_yaw_per_m})
     if (!(v >= 0) || !std::isfinite(v)) return "map: odometry sigmas must be finite and >= 0";
@@ -87,11 +94,14 @@ MapUpdateStats LocalMap::Update(const MapObservation& obs) {
     int best = -1;
     double best_d = std::numeric_limits<double>::infinity();
     for (size_t i = 0; i < obstacles_.size(); ++i) {
-      if (matched[i] || !Compatible(obstacles_[i].cls, o.cls)) continue;
-      const double d = (obstacles_[i].pose.p() - o.pose.p()).norm();
-      const double gate = options_.match_distance +
-                          options_.gate_sigmas * std::hypot(obstacles_[i].sigma_pos, o.sigma_pos);
-      if (d < gate && d < best_d) best_d = d, best = static_cast<int>(i);
+      const Obstacle& t = obstacles_[i];
+      // A partial view centred on a fully seen track is a piece of it (a close-up of one step of a
+      // staircase, a box cut by the image's edge), whatever class the cut outline suggests.
+      const bool piece = !o.fully_visible && t.fully_visible && NearPolygon(Footprint(t), o.pose.p(), options_.match_distance);
+      if (!piece && (matched[i] || !Compatible(t.cls, o.cls))) continue;
+      const double d = (t.pose.p() - o.pose.p()).norm();
+      const double gate = options_.match_distance + options_.gate_sigmas * std::hypot(t.sigma_pos, o.sigma_pos);
+      if ((piece || d < gate) && d < best_d) best_d = d, best = static_cast<int>(i);
     }
     const auto cls_index = static_cast<size_t>(o.cls);
     const double vote = 1.0 / std::max(o.sigma_pos * o.sigma_pos, 1e-12);
@@ -103,6 +113,7 @@ MapUpdateStats LocalMap::Update(const MapObservation& obs) {
       t.sigma_yaw = std::max(t.sigma_yaw, options_.min_sigma_yaw);
       TrackState s;
       s.class_weight[cls_index] = vote;
+      s.full_views = t.fully_visible ? 1 : 0;
       obstacles_.push_back(std::move(t));
       state_.push_back(s);
       matched.push_back(true);
@@ -127,12 +138,20 @@ MapUpdateStats LocalMap::Update(const MapObservation& obs) {
       if (std::abs(dyaw) > kPi / 2) a.pose.yaw = WrapAngle(a.pose.yaw + kPi);
       dyaw = WrapAngle(a.pose.yaw - t.pose.yaw);
     }
+    if (!a.fully_visible && t.fully_visible) {
+      // A partial view of a fully seen obstacle confirms it and nothing more: its centre rests on a
+      // guessed depth and its class on a cut outline, both worse than what the track already holds.
+      --stats.fused;
+      ++stats.confirmed;
+      continue;
+    }
     if (a.fully_visible && t.fully_visible) {
       const double gate = options_.size_gate + options_.gate_sigmas * std::hypot(t.sigma_size, a.sigma_size);
       if (std::abs(a.length - t.length) > gate || std::abs(a.width - t.width) > gate) {
         // When unsure, the larger footprint: a piece seen at the edge leaves the track as it was, a
         // fuller view replaces a sliver.
-        if (a.length * a.width > t.length * t.width) {
+        if (s.full_views < options_.settled_views && a.length * a.width > t.length * t.width) {
+          s.full_views = 1;
           const int id = t.id;
           t = a;
           t.id = id;
@@ -156,6 +175,7 @@ MapUpdateStats LocalMap::Update(const MapObservation& obs) {
       t.height = std::max(t.height, a.height);
     } else if (a.fully_visible) {
       if (t.fully_visible) {
+        ++s.full_views;
         t.length = Fuse(t.length, t.sigma_size, a.length, a.sigma_size, &s_size, options_.min_sigma_size);
         t.width = Fuse(t.width, t.sigma_size, a.width, a.sigma_size, &s_size, options_.min_sigma_size);
         t.height = Fuse(t.height, t.sigma_size, a.height, a.sigma_size, &s_size, options_.min_sigma_size);
@@ -172,6 +192,7 @@ MapUpdateStats LocalMap::Update(const MapObservation& obs) {
         }
         t.sigma_size = s_size;
       } else {  // first full view after partial ones: it replaces the lower bound
+        s.full_views = 1;
         t.length = a.length, t.width = a.width, t.height = a.height, t.steps = a.steps;
         t.sigma_size = std::max(a.sigma_size, options_.min_sigma_size);
         t.fully_visible = true;

@@ -19,10 +19,14 @@ struct MapOptions {
   // uncertainty (m). An observation on a track that disagrees more confirms the track is there; the
   // larger footprint of the two is kept (a piece seen at the image's edge does not shrink a track).
   double size_gate = 0.10;       // m
+  // ... unless the track's size already rests on this many agreeing full views: then one odd view (a
+  // box's outline taken for a round one from an oblique angle) only confirms it.
+  int settled_views = 3;
   // Removal: a track whose footprint lies inside the visible region (shrunk by view_margin) but which
   // no observation confirmed for misses_to_remove successive updates is removed; with its base centre
-  // inside the free region (seen obstacle-free floor) one miss is enough.
-  int misses_to_remove = 2;
+  // inside the free region (seen obstacle-free floor) one miss is enough. More frames than one step's
+  // steady phase holds (about 7): a dropout of perception over a step does not erase a staircase.
+  int misses_to_remove = 8;
   double view_margin = 0.05;     // m, tolerance for the visible region's edge
   // Uncertainty growth per step by odometry noise (seed 000 section 2, dead reckoning).
   double odometry_sigma_per_m = 0.01;        // m of position sigma per m travelled
@@ -47,7 +51,7 @@ struct MapObservation {
 struct MapUpdateStats {
   int added = 0;
   int fused = 0;
-  int confirmed = 0;  // matched a track but disagreed in size: the track kept as it was
+  int confirmed = 0;  // matched a track but only confirmed it (a size disagreement, or a partial view of a full track)
   int removed = 0;
   std::vector<int> removed_ids;
 };
@@ -74,6 +78,7 @@ class LocalMap {
   struct TrackState {
     int misses = 0;
     double class_weight[3] = {0, 0, 0};  // inverse-variance votes per ObstacleClass
+    int full_views = 0;                  // full views fused into the size
   };
   MapOptions options_;
   std::vector<Obstacle> obstacles_;

@@ -334,6 +334,7 @@ std::vector<ObjectModel> ClassifyObjects(const SceneAnalysis& scene, const Camer
       if (!FitCircle(pts, c, r) || r > o.max_length_m || r > seen) {
         c = 0.5 * (lo + hi);
         r = 0.5 * (hi - lo).maxCoeff();
+        ob.fully_visible = false;  // a bound of what was seen, not a measured size
       }
       ob.cls = ObstacleClass::kGoAround;
       ob.pose = {c.x(), c.y(), 0.0};
@@ -385,7 +386,7 @@ std::vector<ObjectModel> ClassifyObjects(const SceneAnalysis& scene, const Camer
         extent_known = false;
       }
       if (!extent_known || !P->complete) ob.fully_visible = false;
-      if (!P->complete) T = std::max(T, std::min(hi - lo, o.unseen_depth_m));
+      if (!P->complete && so.touches_border) T = std::max(T, std::min(hi - lo, o.unseen_depth_m));
       T = std::max(T, o.min_depth_m);
       const int steps = P->Steps();
       const double width = hi - lo;

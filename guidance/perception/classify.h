@@ -28,7 +28,7 @@ struct ClassifyOptions {
   // base, is a corner cut off by the edge detector (a chamfer), not a sign of a round object.
   double corner_piece_m = 0.04;
   double corner_share = 0.1;
-  // Depth assumed behind a face whose top is not seen (an object cut by the image's edge): at least as
+  // Depth assumed behind a face whose top is not seen of an object cut by the image's edge: at least as
   // deep as the seen side is wide, up to this; a thin sliver would let the map take the floor just
   // behind the face for free.
   double unseen_depth_m = 0.3;

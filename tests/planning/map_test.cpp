@@ -111,6 +111,66 @@ TEST(LocalMap, PartialViewsBoundTheSizeFromBelow) {
   EXPECT_NEAR(map.obstacles()[0].width, 0.45, 1e-12);
 }
 
+// A box confirmed by several full views keeps its size and place when one odd view (its outline taken
+// for a round object from an oblique angle) disagrees; a young track would take the larger footprint.
+TEST(LocalMap, ASettledTrackIsNotReplacedByOneOddView) {
+  LocalMap map;
+  MapObservation a;
+  a.visible_F = Rect(0.1, 4, -1.5, 1.5);
+  a.obstacles = {Obs(1.0, 0.0, 0.15, 0.01)};
+  for (int i = 0; i < map.options().settled_views; ++i) map.Update(a);
+  Obstacle round = Obs(0.95, -0.03, 0.0, 0.005);
+  round.length = round.width = 0.53;
+  a.obstacles = {round};
+  const MapUpdateStats s = map.Update(a);
+  EXPECT_EQ(s.confirmed, 1);
+  ASSERT_EQ(map.obstacles().size(), 1u);
+  EXPECT_NEAR(map.obstacles()[0].length, 0.4, 1e-9);
+  EXPECT_NEAR(map.obstacles()[0].width, 0.5, 1e-9);
+  EXPECT_NEAR(map.obstacles()[0].pose.x, 1.0, 1e-9);
+  EXPECT_NEAR(map.obstacles()[0].pose.yaw, 0.15, 1e-9);
+}
+
+// A partial view of a fully seen obstacle, centred on it but of another class (one step of a staircase
+// seen close up as a box cut by the image's edge), is a piece of it: it confirms the track, changes
+// nothing else and adds no track.
+TEST(LocalMap, APartialViewOfAFullTrackOnlyConfirmsIt) {
+  LocalMap map;
+  MapObservation a;
+  a.visible_F = Rect(0.1, 4, -1.5, 1.5);
+  Obstacle stairs = Obs(1.6, 0.0, 0.0, 0.01, ObstacleClass::kStairs);
+  stairs.length = 1.2, stairs.width = 1.0, stairs.height = 0.18;
+  stairs.steps = {{0.3, 0.06}, {0.3, 0.06}, {0.6, 0.06}};
+  a.obstacles = {stairs};
+  map.Update(a);
+  Obstacle piece = Obs(1.15, 0.0, 0.0, 0.003);
+  piece.fully_visible = false, piece.length = 0.3, piece.width = 1.0, piece.height = 1.0;
+  a.obstacles = {piece};
+  const MapUpdateStats s = map.Update(a);
+  EXPECT_EQ(s.confirmed, 1);
+  EXPECT_EQ(s.added, 0);
+  ASSERT_EQ(map.obstacles().size(), 1u);
+  const Obstacle& t = map.obstacles()[0];
+  EXPECT_EQ(t.cls, ObstacleClass::kStairs);
+  EXPECT_NEAR(t.pose.x, 1.6, 1e-12);
+  EXPECT_NEAR(t.length, 1.2, 1e-12);
+  EXPECT_EQ(t.steps.size(), 3u);
+}
+
+// Perception missing an obstacle in view for the frames of one step does not erase it.
+TEST(LocalMap, ADropoutOverOneStepKeepsTheTrack) {
+  LocalMap map;
+  MapObservation a;
+  a.visible_F = Rect(0.1, 4, -1.5, 1.5);
+  a.obstacles = {Obs(2.0, 0.0, 0.0, 0.01)};
+  map.Update(a);
+  MapObservation nothing;
+  nothing.visible_F = a.visible_F;
+  for (int i = 0; i + 1 < map.options().misses_to_remove; ++i) EXPECT_EQ(map.Update(nothing).removed, 0);
+  EXPECT_GE(map.options().misses_to_remove, 7);  // more than a step's steady-phase frames
+  EXPECT_EQ(map.Update(nothing).removed, 1);
+}
+
 TEST(LocalMap, KeepsOutOfViewRemovesWhenSeenEmpty) {
   MapOptions opt;
   opt.misses_to_remove = 2;
