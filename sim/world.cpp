@@ -73,6 +73,12 @@ StepOutcome World::EndStep() {
 
   const double top = stance_foot().z + command_.swing_height;
   FootPlacement landed_at{landed, swing_to_planned_.z};
+  // A sole that meets its surface a little before the planned height has simply landed (contact);
+  // only a surface well above the plan (a misjudged height) counts against the swing.
+  constexpr double kContactTolerance = 0.005;  // m
+  if (const double surface = SurfaceHeight(geometry_, landed.p());
+      surface > landed_at.z && surface - landed_at.z <= kContactTolerance)
+    landed_at.z = surface;
   double z = 0.0;
   out.violation = CheckSwing(geometry_, robot_.foot, swing_from_, landed_at, top, command_.lift_run, command_.lower_run);
   if (!out.violation) out.violation = CheckStance(geometry_, robot_.foot, landed, &z);

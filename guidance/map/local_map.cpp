@@ -2,6 +2,7 @@
 #include "guidance/map/local_map.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -46,9 +47,37 @@ bool InsideWithMargin(const Polygon2& poly, const Eigen::Vector2d& p, double mar
 
 }  // namespace
 
+bool LocalMap::FuseNearFace(const Obstacle& a, Obstacle* track) const {
+  Obstacle& t = *track;
+  // The track's face whose outward normal points most towards the robot (the origin of S_F).
+  const Eigen::Vector2d to_robot = -t.pose.p();
+  const Eigen::Vector2d ax(std::cos(t.pose.yaw), std::sin(t.pose.yaw)), ay(-ax.y(), ax.x());
+  const std::array<Eigen::Vector2d, 4> normals{ax, -ax, ay, -ay};
+  const std::array<double, 4> half_t{0.5 * t.length, 0.5 * t.length, 0.5 * t.width, 0.5 * t.width};
+  const std::array<double, 4> half_a{0.5 * a.length, 0.5 * a.length, 0.5 * a.width, 0.5 * a.width};
+  int k = 0;
+  for (int i = 1; i < 4; ++i)
+    if (normals[i].dot(to_robot) - half_t[i] > normals[k].dot(to_robot) - half_t[k]) k = i;
+  if (normals[k].dot(to_robot) <= half_t[k]) return false;  // the robot stands on it (a staircase)
+  const Eigen::Vector2d& n = normals[k];
+  const double delta = (n.dot(a.pose.p()) + half_a[k]) - (n.dot(t.pose.p()) + half_t[k]);
+  const double gate = options_.face_gate + options_.gate_sigmas * std::hypot(t.sigma_pos, a.sigma_pos);
+  const double dyaw = WrapAngle(a.pose.yaw - t.pose.yaw);
+  if (std::abs(delta) > gate || std::abs(dyaw) > options_.gate_sigmas * std::hypot(t.sigma_yaw, a.sigma_yaw) + 0.05)
+    return false;  // another face (the next riser), not this one
+  double s_pos = 0, s_yaw = 0;
+  const double shift = Fuse(0.0, t.sigma_pos, delta, a.sigma_pos, &s_pos, options_.min_sigma_pos);
+  t.pose.x += shift * n.x(), t.pose.y += shift * n.y();
+  t.pose.yaw = WrapAngle(t.pose.yaw + Fuse(0.0, t.sigma_yaw, dyaw, a.sigma_yaw, &s_yaw, options_.min_sigma_yaw));
+  t.sigma_pos = s_pos;
+  t.sigma_yaw = s_yaw;
+  return true;
+}
+
 std::string MapOptions::Validate() const {
   if (!(match_distance > 0) || !std::isfinite(match_distance)) return "map: match_distance must be > 0 m";
   if (!(size_gate >= 0) || !std::isfinite(size_gate)) return "map: size_gate must be >= 0 m";
+  if (!(face_gate >= 0) || !std::isfinite(face_gate)) return "map: face_gate must be >= 0 m";
   if (!(gate_sigmas >= 0) || !std::isfinite(gate_sigmas)) return "map: gate_sigmas must be >= 0";
   if (misses_to_remove < 1) return "map: misses_to_remove must be >= 1";
   if (settled_views < 1) return "map: settled_views must be >= 1";
@@ -129,7 +158,7 @@ MapUpdateStats LocalMap::Update(const MapObservation& obs) {
     // A box's axes are ambiguous by pi (and by pi/2 with length and width swapped); a staircase's are not.
     Obstacle a = o;
     double dyaw = WrapAngle(a.pose.yaw - t.pose.yaw);
-    if (o.cls != ObstacleClass::kStairs) {
+    if (o.cls != ObstacleClass::kStairs || t.cls != ObstacleClass::kStairs) {
       if (std::abs(std::abs(dyaw) - kPi / 2) < kPi / 4) {
         std::swap(a.length, a.width);
         a.pose.yaw = WrapAngle(a.pose.yaw - std::copysign(kPi / 2, dyaw));
@@ -139,10 +168,13 @@ MapUpdateStats LocalMap::Update(const MapObservation& obs) {
       dyaw = WrapAngle(a.pose.yaw - t.pose.yaw);
     }
     if (!a.fully_visible && t.fully_visible) {
-      // A partial view of a fully seen obstacle confirms it and nothing more: its centre rests on a
-      // guessed depth and its class on a cut outline, both worse than what the track already holds.
-      --stats.fused;
-      ++stats.confirmed;
+      // A partial view of a fully seen obstacle: its size, class and centre rest on a cut outline, but
+      // the base edge it was built on is seen, close up and sharp (seed 000, 3.D: the base edges of the
+      // closest obstacle are tracked). It refines the track's face towards the robot and its yaw.
+      if (!FuseNearFace(a, &t)) {
+        --stats.fused;
+        ++stats.confirmed;
+      }
       continue;
     }
     if (a.fully_visible && t.fully_visible) {
@@ -217,7 +249,9 @@ MapUpdateStats LocalMap::Update(const MapObservation& obs) {
         return InsideWithMargin(obs.visible_F, c, options_.view_margin);
       });
       const bool seen_free = InsideWithMargin(obs.free_region_F, obstacles_[i].pose.p(), options_.view_margin);
-      if (seen_free) state_[i].misses = std::max(state_[i].misses + 1, options_.misses_to_remove);
+      // Only a place wholly in view counts: a centre "seen free" beside the robot is more likely
+      // a staircase's tread taken for floor than an obstacle gone.
+      if (in_view && seen_free) state_[i].misses = std::max(state_[i].misses + 1, options_.misses_to_remove);
       else if (in_view) ++state_[i].misses;
       if (state_[i].misses >= options_.misses_to_remove) {
         ++stats.removed;

@@ -22,9 +22,12 @@ struct MapOptions {
   // ... unless the track's size already rests on this many agreeing full views: then one odd view (a
   // box's outline taken for a round one from an oblique angle) only confirms it.
   int settled_views = 3;
+  // A partial view of a fully seen track moves the track's face towards the robot onto the face it
+  // saw when the two lie within this plus gate_sigmas times their position uncertainty (m).
+  double face_gate = 0.05;       // m
   // Removal: a track whose footprint lies inside the visible region (shrunk by view_margin) but which
   // no observation confirmed for misses_to_remove successive updates is removed; with its base centre
-  // inside the free region (seen obstacle-free floor) one miss is enough. More frames than one step's
+  // inside the free region as well (seen obstacle-free floor) one miss is enough. More frames than one step's
   // steady phase holds (about 7): a dropout of perception over a step does not erase a staircase.
   int misses_to_remove = 8;
   double view_margin = 0.05;     // m, tolerance for the visible region's edge
@@ -75,6 +78,9 @@ class LocalMap {
   void Clear();
 
  private:
+  // Fuses a partial view's near face and yaw into a full track; false when they do not agree.
+  bool FuseNearFace(const Obstacle& partial, Obstacle* track) const;
+
   struct TrackState {
     int misses = 0;
     double class_weight[3] = {0, 0, 0};  // inverse-variance votes per ObstacleClass

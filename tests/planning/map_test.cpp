@@ -131,10 +131,11 @@ TEST(LocalMap, ASettledTrackIsNotReplacedByOneOddView) {
   EXPECT_NEAR(map.obstacles()[0].pose.yaw, 0.15, 1e-9);
 }
 
-// A partial view of a fully seen obstacle, centred on it but of another class (one step of a staircase
-// seen close up as a box cut by the image's edge), is a piece of it: it confirms the track, changes
-// nothing else and adds no track.
-TEST(LocalMap, APartialViewOfAFullTrackOnlyConfirmsIt) {
+// A partial view of a fully seen obstacle, centred on it but of another class (the first step of a
+// staircase seen close up as a box cut by the image's edge), is a piece of it: it moves the track's face
+// towards the robot onto the face it saw, changes neither size, class nor steps, and adds no track. A
+// piece whose face lies far from the track's near face (the next riser) only confirms it.
+TEST(LocalMap, APartialViewRefinesTheNearFaceOfAFullTrack) {
   LocalMap map;
   MapObservation a;
   a.visible_F = Rect(0.1, 4, -1.5, 1.5);
@@ -143,18 +144,30 @@ TEST(LocalMap, APartialViewOfAFullTrackOnlyConfirmsIt) {
   stairs.steps = {{0.3, 0.06}, {0.3, 0.06}, {0.6, 0.06}};
   a.obstacles = {stairs};
   map.Update(a);
-  Obstacle piece = Obs(1.15, 0.0, 0.0, 0.003);
+  // Near face at 1.02 (the track's at 1.00), sharper than the track: the track moves by the fused shift.
+  Obstacle piece = Obs(1.17, 0.0, 0.0, 0.005);
   piece.fully_visible = false, piece.length = 0.3, piece.width = 1.0, piece.height = 1.0;
   a.obstacles = {piece};
-  const MapUpdateStats s = map.Update(a);
-  EXPECT_EQ(s.confirmed, 1);
+  MapUpdateStats s = map.Update(a);
+  EXPECT_EQ(s.fused, 1);
   EXPECT_EQ(s.added, 0);
   ASSERT_EQ(map.obstacles().size(), 1u);
+  const double w_t = 1 / (0.01 * 0.01), w_a = 1 / (0.005 * 0.005);
   const Obstacle& t = map.obstacles()[0];
   EXPECT_EQ(t.cls, ObstacleClass::kStairs);
-  EXPECT_NEAR(t.pose.x, 1.6, 1e-12);
+  EXPECT_NEAR(t.pose.x, 1.6 + 0.02 * w_a / (w_t + w_a), 1e-9);
   EXPECT_NEAR(t.length, 1.2, 1e-12);
   EXPECT_EQ(t.steps.size(), 3u);
+  EXPECT_LT(t.sigma_pos, 0.005);
+  // The second riser (0.30 m further) seen as a box: confirms only.
+  Obstacle riser = piece;
+  riser.pose.x += 0.30;
+  a.obstacles = {riser};
+  const double x_before = map.obstacles()[0].pose.x;
+  s = map.Update(a);
+  EXPECT_EQ(s.confirmed, 1);
+  EXPECT_EQ(s.added, 0);
+  EXPECT_NEAR(map.obstacles()[0].pose.x, x_before, 1e-12);
 }
 
 // Perception missing an obstacle in view for the frames of one step does not erase it.
@@ -195,7 +208,14 @@ TEST(LocalMap, KeepsOutOfViewRemovesWhenSeenEmpty) {
   ASSERT_EQ(map.obstacles().size(), 1u);
   EXPECT_NEAR(map.obstacles()[0].pose.y, 2.0, 1e-12);  // the one out of view stays
   // Seen as free floor: removed at once.
+  // Its centre seen as free floor but the footprint not wholly in view: kept (a tread taken for floor).
+  MapObservation glimpse;
+  glimpse.visible_F = Rect(1, 3, 1.9, 3);
+  glimpse.free_region_F = Rect(1, 3, 1.9, 3);
+  EXPECT_EQ(map.Update(glimpse).removed, 0);
+  // In view and seen as free floor: removed at once.
   MapObservation free;
+  free.visible_F = Rect(1, 3, 1, 3);
   free.free_region_F = Rect(1, 3, 1, 3);
   EXPECT_EQ(map.Update(free).removed, 1);
   EXPECT_TRUE(map.obstacles().empty());

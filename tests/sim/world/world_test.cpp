@@ -89,6 +89,36 @@ TEST(World, LowSwingOverBarrierCollidesHighSwingClears) {
   }
 }
 
+// Onto a tread whose height the plan has 0.1 mm low the sole just lands (contact); 2 cm low is a
+// misjudged height, and the swing runs into the step.
+TEST(World, LandingOnATreadALittleBelowPlanIsContactFarBelowIsCollision) {
+  Scenario s = EmptyScenario();
+  s.noise.foot_sigma = 0.0;
+  const auto robot = Robot("johnnie");
+  const auto start = guidance::Pose2{s.start_x, s.start_y, s.start_yaw};
+  // The left foot lands on the first tread (0.30 m deep, 0.06 m high) 0.45 m ahead of the right foot.
+  const Eigen::Vector2d riser = start.Apply({0.30, 0.0});
+  for (const double planned_z : {0.0599, 0.04}) {
+    World w(s, robot);
+    SimObstacle st;
+    st.id = "stairs", st.kind = SimObstacle::Kind::kStairs, st.x = riser.x(), st.y = riser.y(), st.width = 1.0;
+    st.yaw = s.start_yaw;
+    st.steps = {{0.3, 0.06}, {0.3, 0.06}};
+    w.AddObstacle(st);
+    StepCommand c = Step(0.45, robot.stance_width, 0.14);
+    c.target_z = planned_z;
+    w.BeginStep(c);
+    const auto out = w.EndStep();
+    if (planned_z > 0.055) {
+      EXPECT_FALSE(out.violation) << out.violation->part;
+      EXPECT_NEAR(out.landed.z, 0.06, 1e-9);
+    } else {
+      ASSERT_TRUE(out.violation);
+      EXPECT_EQ(out.violation->part, "swing");
+    }
+  }
+}
+
 TEST(World, FootStraddlingAStairEdgeIsAStanceViolation) {
   Scenario s = EmptyScenario();
   SimObstacle st;
