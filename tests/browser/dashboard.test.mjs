@@ -114,7 +114,8 @@ async function obstaclePixels(list, minDistance) {
     if (p.usable) pts.push([p.x, p.y, o.id, o.cls]);
   }
   const floorPts = [];
-  for (const [x, y] of [[0.0, 1.6], [1.0, 1.5], [6.8, 1.4], [-0.2, 0.8]]) {
+  // Bare floor away from the path to the clicked goal (0.6, 1.2), the obstacles and the grid lines.
+  for (const [x, y] of [[2.5, 1.55], [4.5, 1.45], [6.8, 1.4], [5.5, 0.6]]) {
     const p = await onCanvas(x, y, 0);
     if (p.usable) floorPts.push([p.x, p.y]);
   }

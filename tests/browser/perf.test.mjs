@@ -1,5 +1,6 @@
-// Dashboard performance against a real guidanced at --speed 0 (as fast as the sim can): frame rate
-// with 20 obstacles added through the API, and JS heap and WebGL object counts over >= 600 steps.
+// Dashboard performance against real guidanced processes: the frame rate with 20 obstacles added through
+// the API (a real-time run; the map holds those its perception has seen), and JS heap and WebGL
+// object counts over >= 600 steps of a run at --speed 0 (as fast as the sim can).
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
 import path from 'node:path';
@@ -10,6 +11,7 @@ const cfg = config();
 const OPTIONS = {
   obstacles: 20,
   minFps: 30,
+  mapWaitMs: 30000,  // ms of walking along the rows before measuring, or until all are mapped
   fpsWindowMs: 5000,
   steps: Number(process.env.WALKGUIDE_PERF_STEPS || 600),
   warmupSteps: 40,
@@ -25,13 +27,20 @@ const report = {};
 // Two goals the robot walks between, along the middle of the empty floor.
 const GOALS = [[6.0, 0.0], [0.5, 0.0]];
 
-before(async () => {
-  // The page is measured, not the guidance: the blind walker keeps the steps coming fastest.
-  daemon = await startDaemon(cfg, { speed: 0, scenario: path.join(cfg.repo, 'sim/scenarios/empty-floor.json'), extra: ['--walker', 'nominal'], log: 'guidanced-perf.log' });
-  browser = await launch(cfg);
+const EMPTY = () => path.join(cfg.repo, 'sim/scenarios/empty-floor.json');
+
+// A daemon and the page on it (the previous ones closed).
+async function attach(options) {
+  if (page) await page.context().close();
+  if (daemon) await daemon.stop();
+  daemon = await startDaemon(cfg, options);
   ({ page } = await openDashboard(browser, daemon.base));
   cdp = await page.context().newCDPSession(page);
   await cdp.send('HeapProfiler.enable');
+}
+
+before(async () => {
+  browser = await launch(cfg);
 });
 
 after(async () => {
@@ -53,27 +62,30 @@ const pageState = () => page.evaluate(() => {
   return { step: w.state.step, mode: w.state.mode, map: w.state.map.obstacles.length, truth: w.state.truth ? w.state.truth.obstacles.length : 0, goal: w.state.goal };
 });
 
-// Two rows of small boxes along the sides of the walking path, in the cameras' view.
-async function addObstacles() {
+// Two rows of small boxes along the sides of the walking path: `near` where the cameras see them (for a
+// map to draw), else out of the blind walker's way (y beyond 1.2 m).
+async function addObstacles({ near = false } = {}) {
   for (let i = 0; i < OPTIONS.obstacles; i += 1) {
     const side = i % 2 ? 1 : -1;
     const k = Math.floor(i / 2);
-    const body = { id: `perf-${i}`, kind: 'box', x: 0.6 + 0.65 * k, y: side * (1.2 + 0.25 * (k % 3)), yaw_deg: 15 * k, length: 0.25, width: 0.25, height: 0.2, gray: 70 };
+    const at = near ? { x: 1.2 + 0.5 * k, y: side * (0.7 + 0.25 * (k % 2)) } : { x: 0.6 + 0.65 * k, y: side * (1.2 + 0.25 * (k % 3)) };
+    const body = { id: `perf-${i}`, kind: 'box', ...at, yaw_deg: 15 * k, length: 0.25, width: 0.25, height: 0.2, gray: 70 };
     const r = await api(daemon.base, 'POST', 'obstacles', body);
     // 409: still there (a reset queued before it has not been applied yet).
     assert.ok(r.status === 201 || r.status === 409, `POST obstacles ${body.id}: ${r.status} ${JSON.stringify(r.data)}`);
   }
 }
 
-test(`>= ${OPTIONS.minFps} fps with ${OPTIONS.obstacles} obstacles`, async () => {
-  await addObstacles();
+test(`>= ${OPTIONS.minFps} fps with ${OPTIONS.obstacles} obstacles in the sim and those perception mapped`, async () => {
+  // Real time and the real guidance: the robot walks between the rows and its perception maps them.
+  await attach({ speed: 1, scenario: EMPTY(), log: 'guidanced-perf-fps.log' });
+  await addObstacles({ near: true });
   await api(daemon.base, 'POST', 'goal', { x: GOALS[0][0], y: GOALS[0][1] });
   await api(daemon.base, 'POST', 'start');
   await page.waitForFunction((n) => window.__walkguide.state.truth.obstacles.length >= n, OPTIONS.obstacles, { timeout: 10000 });
-  // Let perception fill the map for a while before measuring.
   const t0 = Date.now();
   let s = await pageState();
-  while (s.map < OPTIONS.obstacles && Date.now() - t0 < 20000) {
+  while (s.map < OPTIONS.obstacles && Date.now() - t0 < OPTIONS.mapWaitMs) {
     await sleep(500);
     s = await pageState();
   }
@@ -91,6 +103,9 @@ test(`>= ${OPTIONS.minFps} fps with ${OPTIONS.obstacles} obstacles`, async () =>
 });
 
 test(`JS heap and WebGL object counts stay flat over ${OPTIONS.steps} steps`, async () => {
+  // The page is measured, not the guidance: the blind walker keeps the steps coming fastest.
+  await attach({ speed: 0, scenario: EMPTY(), extra: ['--walker', 'nominal'], log: 'guidanced-perf.log' });
+  await addObstacles();
   let goal = 0;
   let total = 0;
   let last = (await pageState()).step;

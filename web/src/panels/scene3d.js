@@ -178,7 +178,6 @@ export class Scene3D {
       cls: Object.fromEntries(Object.entries(CLASS_COLOURS).map(([k, c]) => [k, new THREE.MeshLambertMaterial({ color: c })])),
       clsEdge: new THREE.LineBasicMaterial({ color: 0x111111 }),
       unc: Object.fromEntries(Object.entries(CLASS_COLOURS).map(([k, c]) => [k, new THREE.MeshBasicMaterial({ color: c, transparent: true, opacity: 0.18, depthWrite: false })])),
-      uncEdge: new THREE.LineBasicMaterial({ color: 0x333333, transparent: true, opacity: 0.45 }),
       truth: new THREE.MeshBasicMaterial({ color: COLOURS.truth, transparent: true, opacity: 0.3, depthWrite: false }),
       truthEdge: new THREE.LineBasicMaterial({ color: COLOURS.truth }),
       stance: new THREE.MeshLambertMaterial({ color: COLOURS.stance }),
@@ -304,7 +303,6 @@ export class Scene3D {
     const body = new THREE.Mesh(this.geo.box, this.mat.cls.go_around);
     const edges = new THREE.LineSegments(this.geo.edges, this.mat.clsEdge);
     const shell = new THREE.Mesh(this.geo.box, this.mat.unc.go_around);
-    const shellEdges = new THREE.LineSegments(this.geo.edges, this.mat.uncEdge);
     const steps = [];
     for (let i = 0; i < MAX_STAIR_STEPS; i += 1) {
       const s = new THREE.Mesh(this.geo.box, this.mat.cls.stairs);
@@ -313,9 +311,9 @@ export class Scene3D {
       steps.push([s, e]);
       g.add(s, e);
     }
-    g.add(body, edges, shell, shellEdges);
+    g.add(body, edges, shell);
     this.scene.add(g);
-    return { group: g, body, edges, shell, shellEdges, steps };
+    return { group: g, body, edges, shell, steps };
   }
 
   makeTruthEntry() {
@@ -403,7 +401,6 @@ export class Scene3D {
       const grow = 2 * Math.max(o.sigmaPos, 0.002);
       e.shell.material = this.mat.unc[cls];
       e.shell.scale.set(o.length + 2 * grow, o.width + 2 * grow, o.height + grow + 2 * Math.max(o.sigmaSize, 0));
-      e.shellEdges.scale.copy(e.shell.scale);
     }
 
     // Truth ghost.
