@@ -354,11 +354,11 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     parser_->body_limit(o.body_limit);
     parser_->header_limit(static_cast<std::uint32_t>(o.header_limit));
     stream_.expires_after(Seconds(o.read_timeout_s));
-    start_ = Clock::now();
     http::async_read(stream_, buffer_, *parser_, beast::bind_front_handler(&HttpSession::OnRead, shared_from_this()));
   }
 
   void OnRead(beast::error_code ec, std::size_t) {
+    start_ = Clock::now();  // the logged ms are the handling, not a kept-alive connection's idle time
     if (ec == http::error::end_of_stream) return Shutdown();
     if (ec == http::error::body_limit)
       return Fail(413, "payload_too_large",

@@ -116,7 +116,8 @@ test(`JS heap and WebGL object counts stay flat over ${OPTIONS.steps} steps`, as
   let lastCommand = 0;
   let commands = 0;
   let resets = 0;
-  while (total < OPTIONS.warmupSteps + OPTIONS.steps) {
+  // Measured from the warm sample (taken at the first poll past warmupSteps) over a full OPTIONS.steps.
+  while (!warm || total - warm.steps < OPTIONS.steps) {
     assert.ok(Date.now() - t0 < OPTIONS.timeoutMs, `only ${total} steps in ${OPTIONS.timeoutMs / 1000} s`);
     await sleep(250);
     const s = await pageState();
