@@ -63,8 +63,17 @@ bool LocalMap::FuseNearFace(const Obstacle& a, Obstacle* track) const {
   const double delta = (n.dot(a.pose.p()) + half_a[k]) - (n.dot(t.pose.p()) + half_t[k]);
   const double gate = options_.face_gate + options_.gate_sigmas * std::hypot(t.sigma_pos, a.sigma_pos);
   const double dyaw = WrapAngle(a.pose.yaw - t.pose.yaw);
-  if (std::abs(delta) > gate || std::abs(dyaw) > options_.gate_sigmas * std::hypot(t.sigma_yaw, a.sigma_yaw) + 0.05)
-    return false;  // another face (the next riser), not this one
+  const bool yaw_agrees = std::abs(dyaw) <= options_.gate_sigmas * std::hypot(t.sigma_yaw, a.sigma_yaw) + 0.05;
+  if (std::abs(delta) > gate) {
+    // A box's face seen close up and much sharper than the track (a first view from afar that took a
+    // far edge for the base) moves the track onto it. Not a staircase: its next riser looks the same.
+    if (t.cls == ObstacleClass::kStairs || !yaw_agrees || !(options_.sharper_factor * a.sigma_pos < t.sigma_pos))
+      return false;
+    t.pose.x += delta * n.x(), t.pose.y += delta * n.y();
+    t.sigma_pos = std::max(a.sigma_pos, options_.min_sigma_pos);
+    return true;
+  }
+  if (!yaw_agrees) return false;
   double s_pos = 0, s_yaw = 0;
   const double shift = Fuse(0.0, t.sigma_pos, delta, a.sigma_pos, &s_pos, options_.min_sigma_pos);
   t.pose.x += shift * n.x(), t.pose.y += shift * n.y();
@@ -78,6 +87,7 @@ std::string MapOptions::Validate() const {
   if (!(match_distance > 0) || !std::isfinite(match_distance)) return "map: match_distance must be > 0 m";
   if (!(size_gate >= 0) || !std::isfinite(size_gate)) return "map: size_gate must be >= 0 m";
   if (!(face_gate >= 0) || !std::isfinite(face_gate)) return "map: face_gate must be >= 0 m";
+  if (!(sharper_factor >= 1) || !std::isfinite(sharper_factor)) return "map: sharper_factor must be >= 1";
   if (!(gate_sigmas >= 0) || !std::isfinite(gate_sigmas)) return "map: gate_sigmas must be >= 0";
   if (misses_to_remove < 1) return "map: misses_to_remove must be >= 1";
   if (settled_views < 1) return "map: settled_views must be >= 1";

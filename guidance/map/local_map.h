@@ -25,6 +25,9 @@ struct MapOptions {
   // A partial view of a fully seen track moves the track's face towards the robot onto the face it
   // saw when the two lie within this plus gate_sigmas times their position uncertainty (m).
   double face_gate = 0.05;       // m
+  // Beyond the gate, a box's (not a staircase's) partial view this many times sharper in position than
+  // the track moves the track's near face onto the one it saw.
+  double sharper_factor = 2.0;   // 1
   // Removal: a track whose footprint lies inside the visible region (shrunk by view_margin) but which
   // no observation confirmed for misses_to_remove successive updates is removed; with its base centre
   // inside the free region as well (seen obstacle-free floor) one miss is enough. More frames than one step's

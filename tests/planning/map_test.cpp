@@ -170,6 +170,24 @@ TEST(LocalMap, APartialViewRefinesTheNearFaceOfAFullTrack) {
   EXPECT_NEAR(map.obstacles()[0].pose.x, x_before, 1e-12);
 }
 
+// A box first seen from afar with a far edge taken for its base sits 0.27 m too far: the close,
+// sharper partial view moves the track's near face onto the one it saw.
+TEST(LocalMap, ASharperCloseUpMovesAWronglyPlacedBox) {
+  LocalMap map;
+  MapObservation a;
+  a.visible_F = Rect(0.1, 4, -1.5, 1.5);
+  a.obstacles = {Obs(1.47, 0.0, 0.0, 0.02)};  // near face at 1.27
+  map.Update(a);
+  Obstacle close = Obs(1.05, 0.0, 0.0, 0.003);  // near face at 1.00, the box cut by the image's edge
+  close.fully_visible = false, close.length = 0.1;
+  a.obstacles = {close};
+  EXPECT_EQ(map.Update(a).fused, 1);
+  ASSERT_EQ(map.obstacles().size(), 1u);
+  EXPECT_NEAR(map.obstacles()[0].pose.x, 1.20, 1e-9);  // near face 1.00, the track's 0.4 m length kept
+  EXPECT_NEAR(map.obstacles()[0].length, 0.4, 1e-12);
+  EXPECT_NEAR(map.obstacles()[0].sigma_pos, 0.003, 1e-12);
+}
+
 // Perception missing an obstacle in view for the frames of one step does not erase it.
 TEST(LocalMap, ADropoutOverOneStepKeepsTheTrack) {
   LocalMap map;
