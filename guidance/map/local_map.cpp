@@ -1,4 +1,3 @@
-#include <cstdio>
 #include "guidance/map/local_map.h"
 
 #include <algorithm>
@@ -63,7 +62,8 @@ bool LocalMap::FuseNearFace(const Obstacle& a, Obstacle* track) const {
   const double delta = (n.dot(a.pose.p()) + half_a[k]) - (n.dot(t.pose.p()) + half_t[k]);
   const double gate = options_.face_gate + options_.gate_sigmas * std::hypot(t.sigma_pos, a.sigma_pos);
   const double dyaw = WrapAngle(a.pose.yaw - t.pose.yaw);
-  const bool yaw_agrees = std::abs(dyaw) <= options_.gate_sigmas * std::hypot(t.sigma_yaw, a.sigma_yaw) + 0.05;
+  const bool yaw_agrees =
+      std::abs(dyaw) <= options_.face_yaw_gate + options_.gate_sigmas * std::hypot(t.sigma_yaw, a.sigma_yaw);
   if (std::abs(delta) > gate) {
     // A box's face seen close up and much sharper than the track (a first view from afar that took a
     // far edge for the base) moves the track onto it. Not a staircase: its next riser looks the same.
@@ -87,6 +87,7 @@ std::string MapOptions::Validate() const {
   if (!(match_distance > 0) || !std::isfinite(match_distance)) return "map: match_distance must be > 0 m";
   if (!(size_gate >= 0) || !std::isfinite(size_gate)) return "map: size_gate must be >= 0 m";
   if (!(face_gate >= 0) || !std::isfinite(face_gate)) return "map: face_gate must be >= 0 m";
+  if (!(face_yaw_gate >= 0) || !std::isfinite(face_yaw_gate)) return "map: face_yaw_gate must be >= 0 rad";
   if (!(sharper_factor >= 1) || !std::isfinite(sharper_factor)) return "map: sharper_factor must be >= 1";
   if (!(gate_sigmas >= 0) || !std::isfinite(gate_sigmas)) return "map: gate_sigmas must be >= 0";
   if (misses_to_remove < 1) return "map: misses_to_remove must be >= 1";

@@ -23,8 +23,10 @@ struct MapOptions {
   // box's outline taken for a round one from an oblique angle) only confirms it.
   int settled_views = 3;
   // A partial view of a fully seen track moves the track's face towards the robot onto the face it
-  // saw when the two lie within this plus gate_sigmas times their position uncertainty (m).
+  // saw when the two lie within this plus gate_sigmas times their position uncertainty (m), and their
+  // yaws within face_yaw_gate plus gate_sigmas times their yaw uncertainty.
   double face_gate = 0.05;       // m
+  double face_yaw_gate = 0.05;   // rad
   // Beyond the gate, a box's (not a staircase's) partial view this many times sharper in position than
   // the track moves the track's near face onto the one it saw.
   double sharper_factor = 2.0;   // 1
