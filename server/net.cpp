@@ -9,6 +9,7 @@
 #include <boost/beast/http.hpp>
 #include <boost/beast/websocket.hpp>
 
+#include <array>
 #include <chrono>
 #include <cstdio>
 #include <deque>
@@ -423,6 +424,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   void Fail(int status, const std::string& code, const std::string& message) {
     hub_.context().metrics().CountRequest("unmatched", "other", status);
     LogLine({{"event", "request"}, {"status", status}, {"ip", ip_}, {"error", message}});
+    linger_ = true;
     Send(MakeResponse(PlainError(status, code, message), 11, false));
   }
 
@@ -441,6 +443,22 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   void Shutdown() {
     beast::error_code ec;
     stream_.socket().shutdown(tcp::socket::shutdown_send, ec);
+    if (linger_) Drain();
+  }
+
+  // Lingering close after a refused request (body or headers over the limit, malformed): the client
+  // may still be sending; closing with its bytes unread would reset the connection and lose our
+  // answer. Read and drop them for a short while, up to a bound.
+  void Drain() {
+    static constexpr std::size_t kMaxDrain = 64u << 20;
+    if (drained_ >= kMaxDrain) return;
+    if (drained_ == 0) drain_until_ = std::chrono::steady_clock::now() + std::chrono::seconds(2);
+    stream_.expires_at(drain_until_);
+    stream_.async_read_some(net::buffer(drain_buf_), [self = shared_from_this()](beast::error_code ec, std::size_t n) {
+      if (ec) return;
+      self->drained_ += n;
+      self->Drain();
+    });
   }
 
   beast::tcp_stream stream_;
@@ -450,6 +468,10 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   std::shared_ptr<ConnectionSlot> slot_;
   std::string ip_;
   Clock::time_point start_;
+  bool linger_ = false;
+  std::size_t drained_ = 0;
+  std::chrono::steady_clock::time_point drain_until_;
+  std::array<char, 16384> drain_buf_{};
 };
 
 // ---- listener -----------------------------------------------------------------------------------

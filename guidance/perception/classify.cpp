@@ -19,6 +19,7 @@ std::string ClassifyOptions::Validate() const {
   if (!(min_base_length_m >= 0)) return "min_base_length_m: must be >= 0";
   if (!(corner_piece_m >= 0) || !(corner_share >= 0 && corner_share < 1)) return "corner_piece_m, corner_share: must be >= 0 (share < 1)";
   if (!(unseen_depth_m >= 0)) return "unseen_depth_m: must be >= 0";
+  if (!(unseen_gap_m > 0)) return "unseen_gap_m: must be > 0";
   if (!(unknown_height_m > 0)) return "unknown_height_m: must be > 0";
   if (!(max_range_m > 0)) return "max_range_m: must be > 0";
   if (!(unknown_sigma_m > 0)) return "unknown_sigma_m: must be > 0";
@@ -42,7 +43,7 @@ struct Profile {
   double lo = 0, hi = 0;   // extent of the base along d
   double base_len = 0.0;
   std::vector<double> t, z;  // profile corners: riser tops (t_k, z_k); t.back() = t_end when complete
-  int edges = 0;           // clusters consumed after the base
+  int edges = 0;           // clusters consumed after the base (a hidden riser below the base counts)
   bool complete = false;   // the last consumed edge closed the top (even count)
   double ext_lo = 1e18, ext_hi = -1e18;  // extent along d of all consumed edges
   std::vector<EdgeUse> uses;
@@ -64,8 +65,10 @@ std::optional<Eigen::Vector3d> OnVertical(const View& v, const Eigen::Vector2d& 
   return Eigen::Vector3d(q.x(), q.y(), q.z() + zl);
 }
 
+// base_z > 0: the base pieces lie on the plane at that height, the top of a riser whose foot is below
+// the image (SceneObject::base_hidden); the profile starts with that riser.
 Profile BuildProfile(const View& view, const Segments& S, const std::vector<FloorSeg>& base, const std::vector<int>& edges,
-                     const ClassifyOptions& o, const std::vector<char>& vertical) {
+                     const ClassifyOptions& o, const std::vector<char>& vertical, double base_z) {
   Profile P;
   // Direction from the longest piece, extent from all pieces.
   const FloorSeg* longest = &base.front();
@@ -81,7 +84,7 @@ Profile BuildProfile(const View& view, const Segments& S, const std::vector<Floo
     lens += b.len;
     P.lo = std::min({P.lo, P.d.dot(b.A), P.d.dot(b.B)});
     P.hi = std::max({P.hi, P.d.dot(b.A), P.d.dot(b.B)});
-    P.uses.push_back({b.seg, {b.A.x(), b.A.y(), 0}, {b.B.x(), b.B.y(), 0}, EdgeUse::Kind::kBase});
+    P.uses.push_back({b.seg, {b.A.x(), b.A.y(), base_z}, {b.B.x(), b.B.y(), base_z}, EdgeUse::Kind::kBase});
     P.support += S[b.seg].Length();
   }
   P.off = offs / lens;
@@ -122,9 +125,16 @@ Profile BuildProfile(const View& view, const Segments& S, const std::vector<Floo
   // Alternation (seed 000, 3.C: points from the base by eqs. (1), (2), (4), (5)): a riser's top edge
   // lies in the vertical plane of the riser, the next edge on the tread at that height, and so on.
   double t = 0.0, z = 0.0;
+  const int hidden = base_z > 0 ? 1 : 0;
+  if (hidden) {
+    z = base_z;
+    P.t.push_back(0.0);
+    P.z.push_back(z);
+    P.edges = 1;
+  }
   const Eigen::Vector3d n3(P.nrm.x(), P.nrm.y(), 0);
   for (size_t k = 0; k < clusters.size(); ++k) {
-    const bool riser_top = (k % 2 == 0);
+    const bool riser_top = ((k + hidden) % 2 == 0);
     double acc = 0, w = 0;
     std::vector<EdgeUse> uses;
     bool ok = true;
@@ -156,7 +166,7 @@ Profile BuildProfile(const View& view, const Segments& S, const std::vector<Floo
       if (val - t < o.min_depth_m || val > o.max_length_m) break;
       t = val;
     }
-    P.edges = static_cast<int>(k) + 1;
+    P.edges = static_cast<int>(k) + 1 + hidden;
     for (const auto& u : uses) {
       P.ext_lo = std::min({P.ext_lo, P.d.dot(u.p0_F.head<2>()), P.d.dot(u.p1_F.head<2>())});
       P.ext_hi = std::max({P.ext_hi, P.d.dot(u.p0_F.head<2>()), P.d.dot(u.p1_F.head<2>())});
@@ -251,9 +261,29 @@ std::vector<ObjectModel> ClassifyObjects(const SceneAnalysis& scene, const Camer
     const SceneObject& so = scene.objects[oi];
     ObjectModel model;
     model.scene_object = static_cast<int>(oi);
+    // A chain with faces hanging below it to the image's edge is no base: it lies on the plane of its
+    // measured height; unmeasured, at the least height the hanging faces allow (the farthest place),
+    // and the footprint is stretched below toward the camera over every height it could have.
+    double base_z = 0.0, near_z = 0.0;
+    if (so.base_hidden) {
+      if (so.chain_z) {
+        base_z = *so.chain_z;
+      } else {
+        for (int j : so.hanging) {
+          const Segment& s = S[j];
+          const Eigen::Vector2d up = s.a.y() < s.b.y() ? s.a : s.b, low = s.a.y() < s.b.y() ? s.b : s.a;
+          const auto fu = view.OnFloor(up), fl = view.OnFloor(low);
+          if (!fu || !fl) continue;
+          const double du = (fu->head<2>() - view.c_F.head<2>()).norm(), dl = (fl->head<2>() - view.c_F.head<2>()).norm();
+          if (du > 1e-6) base_z = std::max(base_z, cam_h * (1.0 - dl / du));
+        }
+        base_z = std::clamp(base_z, o.min_rise_m, cam_h - 2 * o.min_rise_m);
+        near_z = std::clamp(std::min(o.max_height_m, cam_h - o.unseen_gap_m), base_z, cam_h - o.min_rise_m);
+      }
+    }
     std::vector<FloorSeg> base;
     for (int i : so.base) {
-      const auto A = view.OnFloor(S[i].a), B = view.OnFloor(S[i].b);
+      const auto A = view.OnFloor(S[i].a, base_z), B = view.OnFloor(S[i].b, base_z);
       if (!A || !B) continue;
       const double len = (A->head<2>() - B->head<2>()).norm();
       base.push_back({i, A->head<2>(), B->head<2>(), len});
@@ -270,14 +300,14 @@ std::vector<ObjectModel> ClassifyObjects(const SceneAnalysis& scene, const Camer
       if (!vertical[j]) continue;
       const Segment& s = S[j];
       const Eigen::Vector2d lower = s.a.y() > s.b.y() ? s.a : s.b, upper = s.a.y() > s.b.y() ? s.b : s.a;
-      const auto foot = view.OnFloor(lower);
+      const auto foot = view.OnFloor(lower, base_z);
       if (!foot) continue;
       // Only edges whose foot lies on the base chain stand on the floor.
       double dmin = 1e18;
       for (const auto& b : base) dmin = std::min(dmin, DistancePointSegment(foot->head<2>(), b.A, b.B));
       if (dmin > 0.03) continue;
       const auto top = OnVertical(view, upper, *foot);
-      if (!top || top->z() <= 0 || top->z() > o.max_height_m) continue;
+      if (!top || top->z() <= base_z || top->z() > o.max_height_m) continue;
       vert_top = std::max(vert_top, top->z());
       EdgeUse u{j, *foot, *top, EdgeUse::Kind::kVertical};
       if (lower == s.b) std::swap(u.p0_F, u.p1_F);
@@ -314,11 +344,43 @@ std::vector<ObjectModel> ClassifyObjects(const SceneAnalysis& scene, const Camer
           return false;
       return true;
     };
+    // Both sides of one direction in view: a lifted top face seen from above, its near part below the
+    // image. Its outline bounds the object except toward the camera, where the face goes on unseen.
+    const bool top_from_above = rect && so.base_hidden && so.chain_z && (!collinear(g1) || !collinear(g2));
     rect = rect && collinear(g1) && collinear(g2);
     Obstacle& ob = model.obstacle;
     ob.fully_visible = !so.touches_border;
     bool height_known = true;
-    if (!rect) {
+    if (top_from_above) {
+      Eigen::Vector2d n1(-d1.y(), d1.x());
+      Eigen::Vector2d mean(0, 0);
+      for (const auto& b : base) mean += 0.5 * (b.A + b.B);
+      mean /= static_cast<double>(base.size());
+      if (n1.dot(mean - view.c_F.head<2>()) < 0) n1 = -n1;
+      double lo_d = 1e18, hi_d = -1e18, lo_n = 1e18, hi_n = -1e18;
+      for (const auto& b : base)
+        for (const Eigen::Vector2d& p : {b.A, b.B}) {
+          lo_d = std::min(lo_d, d1.dot(p)), hi_d = std::max(hi_d, d1.dot(p));
+          lo_n = std::min(lo_n, n1.dot(p)), hi_n = std::max(hi_n, n1.dot(p));
+        }
+      const double cam_n = n1.dot(view.c_F.head<2>()) + o.unseen_gap_m;
+      lo_n = std::min(lo_n, std::max(lo_n - o.unseen_depth_m, cam_n));
+      const Eigen::Vector2d centre = 0.5 * (lo_d + hi_d) * d1 + 0.5 * (lo_n + hi_n) * n1;
+      const std::array<Eigen::Vector2d, 4> axes{n1, -n1, d1, -d1};
+      int best = 0;
+      for (int k = 1; k < 4; ++k)
+        if (axes[k].x() > axes[best].x()) best = k;
+      ob.pose = {centre.x(), centre.y(), std::atan2(axes[best].y(), axes[best].x())};
+      ob.length = best < 2 ? hi_n - lo_n : hi_d - lo_d;
+      ob.width = best < 2 ? hi_d - lo_d : hi_n - lo_n;
+      ob.height = base_z;
+      ob.cls = ObstacleClass::kGoAround;  // its depth toward the camera is not known
+      ob.fully_visible = false;
+      model.rectangular = true;
+      model.note = "top face seen from above, its near side below the image";
+      for (const auto& b : base)
+        model.support.push_back({b.seg, {b.A.x(), b.A.y(), base_z}, {b.B.x(), b.B.y(), base_z}, EdgeUse::Kind::kHorizontal});
+    } else if (!rect) {
       // Not a rectangular structure (seed 000, 3.C): go around. A circle through the base points gives
       // the footprint; when the fit fails, a square around them.
       std::vector<Eigen::Vector2d> pts;
@@ -350,8 +412,8 @@ std::vector<ObjectModel> ClassifyObjects(const SceneAnalysis& scene, const Camer
       model.rectangular = true;
       if (g1.empty()) continue;
       std::optional<Profile> P1, P2;
-      if (!g1.empty()) P1 = BuildProfile(view, S, g1, so.edges, o, vertical);
-      if (!g2.empty()) P2 = BuildProfile(view, S, g2, so.edges, o, vertical);
+      if (!g1.empty()) P1 = BuildProfile(view, S, g1, so.edges, o, vertical, base_z);
+      if (!g2.empty()) P2 = BuildProfile(view, S, g2, so.edges, o, vertical, base_z);
       // The primary side: more steps, then the longer base.
       Profile* P = &*P1;
       Profile* Q = P2 ? &*P2 : nullptr;
@@ -388,9 +450,22 @@ std::vector<ObjectModel> ClassifyObjects(const SceneAnalysis& scene, const Camer
       if (!extent_known || !P->complete) ob.fully_visible = false;
       if (!P->complete && so.touches_border) T = std::max(T, std::min(hi - lo, o.unseen_depth_m));
       T = std::max(T, o.min_depth_m);
+      double off = P->off;
+      if (near_z > base_z) {
+        // Unmeasured hidden foot: the face may stand anywhere from here to where its top is at near_z.
+        const double c = P->nrm.dot(view.c_F.head<2>());
+        const double f = (cam_h - near_z) / (cam_h - base_z);
+        const double delta = (1.0 - f) * (off - c);
+        off -= delta;
+        T += delta;
+        Hgt = std::max(Hgt, near_z);
+        height_known = false;
+        extent_known = false;
+        ob.fully_visible = false;
+      }
       const int steps = P->Steps();
       const double width = hi - lo;
-      const Eigen::Vector2d centre = 0.5 * (lo + hi) * P->d + (P->off + 0.5 * T) * P->nrm;
+      const Eigen::Vector2d centre = 0.5 * (lo + hi) * P->d + (off + 0.5 * T) * P->nrm;
       const auto& lim = robot.limits;
       bool rises_ok = true;
       for (int k = 0; k < steps; ++k)
@@ -425,6 +500,22 @@ std::vector<ObjectModel> ClassifyObjects(const SceneAnalysis& scene, const Camer
       model.note = std::string(Q ? "two base sides" : "one base side") + ", " + std::to_string(steps) + " step(s), " +
                    (P->complete ? "top closed" : "top not seen");
     }
+    if (so.base_hidden) {
+      model.note += so.chain_z ? "; foot below the image, chain at " + std::to_string(base_z) + " m (stereo)"
+                               : std::string("; foot below the image, height not measured");
+      // The hanging verticals stand below the chain: stereo checks them with the rest.
+      for (int j : so.hanging) {
+        const Segment& s = S[j];
+        const Eigen::Vector2d up = s.a.y() < s.b.y() ? s.a : s.b, low = s.a.y() < s.b.y() ? s.b : s.a;
+        const auto top = view.OnFloor(up, base_z);
+        if (!top) continue;
+        const auto bottom = OnVertical(view, low, *top);
+        if (!bottom) continue;
+        EdgeUse u{j, *top, *bottom, EdgeUse::Kind::kVertical};
+        if (up == s.b) std::swap(u.p0_F, u.p1_F);
+        model.support.push_back(u);
+      }
+    }
     // Plausibility: a go_around hypothesis needs a footprint like an object's. Longer or thinner ones
     // are the floor's or the room's edge, or a sliver beside another object's edge: no obstacle.
     const double side_max = std::max(ob.length, ob.width), side_min = std::min(ob.length, ob.width);
@@ -434,7 +525,7 @@ std::vector<ObjectModel> ClassifyObjects(const SceneAnalysis& scene, const Camer
     // without any measured height cannot be told from the floor's edge.
     const double range = (ob.pose.p() - view.c_F.head<2>()).norm() - 0.5 * side_min;
     if (side_max > o.max_footprint_m || (side_min < o.min_footprint_m && !height_known) ||
-        (so.touches_border && !height_known) || range > o.max_range_m) {
+        (so.touches_border && !height_known && !so.base_hidden) || range > o.max_range_m) {
       model.plausible = false;
       model.note += "; rejected: footprint " + std::to_string(ob.length) + " x " + std::to_string(ob.width) + " m";
     }
@@ -443,6 +534,8 @@ std::vector<ObjectModel> ClassifyObjects(const SceneAnalysis& scene, const Camer
     const double dc = std::max(0.1, (ob.pose.p() - view.c_F.head<2>()).norm() - 0.5 * std::min(ob.length, ob.width));
     const double g = (dc * dc + cam_h * cam_h) / std::max(cam_h, 0.1);
     ob.sigma_pos = std::hypot(o.pose_sigma_rad * g, o.pixel_sigma * g / K.fy);
+    // A chain on a measured plane: its height error moves it along the rays.
+    if (so.base_hidden && so.chain_z) ob.sigma_pos = std::hypot(ob.sigma_pos, so.chain_z_sigma * dc / std::max(cam_h - base_z, 0.1));
     ob.sigma_size = std::hypot(std::sqrt(2.0) * o.pixel_sigma * g / K.fy, o.pose_sigma_rad * g * 0.2);
     if (!height_known) ob.sigma_size = std::max(ob.sigma_size, o.unknown_sigma_m);
     ob.sigma_yaw = std::sqrt(2.0) * o.pixel_sigma * g / K.fy / std::max(0.05, std::max(ob.length, ob.width));

@@ -32,6 +32,7 @@ struct ClassifyOptions {
   // deep as the seen side is wide, up to this; a thin sliver would let the map take the floor just
   // behind the face for free.
   double unseen_depth_m = 0.3;
+  double unseen_gap_m = 0.1;         // m, the top of a face whose foot is below the image is at least this far below the camera
   double unknown_height_m = 1.0;     // height reported when no edge shows it (go_around only); sigma_size says it is unknown
   double unknown_sigma_m = 0.5;      // m, sigma_size of an obstacle whose height was not measured
   double max_footprint_m = 2.0;      // a hypothesis whose footprint side exceeds this is no object (floor/room edge)

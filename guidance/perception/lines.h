@@ -18,7 +18,7 @@ struct LineOptions {
   double min_length_px = 8.0;     // shorter segments are dropped
   double merge_angle_rad = 0.035; // collinear merge: max angle between the two lines
   double merge_offset_px = 0.9;   // collinear merge: max distance of each endpoint from the other line
-  double merge_gap_px = 6.0;      // collinear merge: max gap between the two segments along the line
+  double merge_gap_px = 10.0;     // collinear merge: max gap between the two segments along the line
   double merge_rms_px = 0.45;     // collinear merge: the merged fit's residual must stay below this
   bool subpixel = true;           // parabolic fit of the gradient magnitude across the edge
   std::string Validate() const;

@@ -151,6 +151,25 @@ Observation Perceive(const Frame& frame, const RobotModel& robot, const Percepti
   SceneAnalysis scene = AnalyseScene(segs, K, X, o.scene, frame.left);
   const auto t3 = Clock::now();
   obs.timing.scene_ms = Ms(t2, t3);
+  const bool use_stereo = have_right && o.stereo_use != StereoUse::kOff;
+  auto right_lines = [&]() -> const Segments& {
+    if (obs.right_segments.empty()) obs.right_segments = ExtractLines(frame.right, o.lines);
+    return obs.right_segments;
+  };
+  // A chain with faces hanging below it to the image's edge: its height from stereo (seed 001, 3.2).
+  // A chain cut by the image's bottom is a base on the floor unless stereo lifts it clearly.
+  for (auto& so : scene.objects) {
+    if (!(so.base_hidden || so.cut_bottom) || !use_stereo) continue;
+    const auto ch = HangingChainHeight(so, scene.segments, right_lines(), frame.left, frame.right, frame.camera, X, o.stereo);
+    if (!ch) continue;
+    const bool lifted = ch->z > std::max(o.classify.min_rise_m, 4.0 * ch->sigma);
+    if (so.base_hidden || lifted) {
+      so.base_hidden = so.touches_border = true;
+      so.chain_z = std::max(ch->z, o.classify.min_rise_m);
+      so.chain_z_sigma = ch->sigma;
+    }
+  }
+  const auto t3s = Clock::now();
   std::vector<ObjectModel> models = ClassifyObjects(scene, K, X, robot, o.classify);
   // Implausible hypotheses (no object's footprint) are never obstacles; they stay in the debug output.
   std::vector<ObjectModel> rejected;
@@ -164,12 +183,12 @@ Observation Perceive(const Frame& frame, const RobotModel& robot, const Percepti
     it = models.erase(it);
   }
   const auto t4 = Clock::now();
-  obs.timing.classify_ms = Ms(t3, t4);
+  obs.timing.classify_ms = Ms(t3s, t4);
+  double stereo_ms = Ms(t3, t3s);
 
-  if (have_right && o.stereo_use != StereoUse::kOff && !models.empty()) {
-    obs.right_segments = ExtractLines(frame.right, o.lines);
+  if (use_stereo && !models.empty()) {
     for (auto& m : models) {
-      StereoResult sr = MatchStereo(m, scene.segments, obs.right_segments, frame.camera, X, o.stereo);
+      StereoResult sr = MatchStereo(m, scene.segments, right_lines(), frame.camera, X, o.stereo);
       if (sr.valid) {
         // Seed 001 eq. (4) gives s0; the single image fixes the scale through the floor (s = 1). Keep
         // the better by inverse-variance weighting (or stereo alone when asked).
@@ -187,8 +206,9 @@ Observation Perceive(const Frame& frame, const RobotModel& robot, const Percepti
       }
       obs.stereo.push_back(std::move(sr));
     }
-    obs.timing.stereo_ms = Ms(t4, Clock::now());
+    stereo_ms += Ms(t4, Clock::now());
   }
+  obs.timing.stereo_ms = stereo_ms;
 
   for (const auto& m : models) {
     obs.obstacles.push_back(m.obstacle);

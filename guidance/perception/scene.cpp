@@ -227,9 +227,39 @@ SceneAnalysis AnalyseScene(const Segments& segments, const CameraIntrinsics& K, 
     sa.objects.push_back(std::move(obj));
   }
 
+  // Faces hanging below a chain: an image vertical (eq. (4)) whose upper end lies on the chain and whose
+  // lower end reaches the image bottom. Only the floor can lie below a base edge, so such a chain is the
+  // top of a face cut by the image's edge.
+  std::vector<char> hangs(n, 0);
+  for (int j = 0; j < n; ++j) {
+    const Segment& s = S[j];
+    if (in_e[j] || s.Length() < 2 * o.coterm_px) continue;
+    const Eigen::Vector2d mid = 0.5 * (s.a + s.b);
+    if (!view.OnFloor(mid) || SinAngle(s.Dir(), view.ImageDirection(Eigen::Vector3d::UnitZ(), mid)) >= std::sin(o.vertical_angle_rad))
+      continue;
+    hangs[j] = 1;
+  }
+  for (auto& obj : sa.objects) {
+    for (int i : obj.base) obj.cut_bottom = obj.cut_bottom || std::max(S[i].a.y(), S[i].b.y()) >= H - 1 - o.border_margin_px;
+    for (int j = 0; j < n; ++j) {
+      if (!hangs[j]) continue;
+      const Segment& s = S[j];
+      const Eigen::Vector2d upper = s.a.y() < s.b.y() ? s.a : s.b, lower = s.a.y() < s.b.y() ? s.b : s.a;
+      if (lower.y() < H - 1 - o.border_margin_px) continue;
+      bool on_chain = false;
+      for (int i : obj.base) on_chain = on_chain || PointSegDist(upper, S[i]) <= o.coterm_px;
+      if (!on_chain) continue;
+      obj.hanging.push_back(j);
+      obj.base_hidden = obj.touches_border = true;
+      sa.labels[j] = SegmentLabel::kObject;
+    }
+  }
+
   // --- G_i: the chain, closed upwards by the image verticals through its two outermost endpoints.
   std::vector<char> taken(n, 0);
   for (int i : E) taken[i] = 1;
+  for (const auto& obj : sa.objects)
+    for (int j : obj.hanging) taken[j] = 1;
   for (auto& obj : sa.objects) {
     for (int i : obj.base) sa.labels[i] = SegmentLabel::kBase;
     std::vector<Eigen::Vector2d> pts;

@@ -9,6 +9,7 @@
 
 #include <Eigen/Geometry>
 #include <array>
+#include <optional>
 #include <opencv2/core.hpp>
 #include <string>
 #include <vector>
@@ -39,6 +40,14 @@ struct SceneObject {
   std::vector<int> edges;               // the other edges of the object inside G_i
   std::vector<Eigen::Vector2d> region;  // G_i in the image
   bool touches_border = false;          // a base edge reaches the image edge: partly outside
+  // Image verticals hanging from the chain down to the image's bottom edge: the chain is then the top
+  // of a face whose foot lies below the image (an object nearer than the lowest image row sees), not
+  // a base on the floor.
+  std::vector<int> hanging;
+  bool base_hidden = false;
+  bool cut_bottom = false;              // a chain segment reaches the image's bottom edge (stereo tells floor from top face)
+  std::optional<double> chain_z;        // m, height of the chain's plane when measured (stereo); else unknown
+  double chain_z_sigma = 0.0;           // m, its 1-sigma
 };
 
 struct SceneAnalysis {

@@ -14,6 +14,8 @@ std::string StereoOptions::Validate() const {
   if (!(disparity_window > 0 && disparity_window < 1)) return "disparity_window: must be in (0, 1)";
   if (!(disparity_sigma_px > 0)) return "disparity_sigma_px: must be > 0";
   if (min_points < 1) return "min_points: must be >= 1";
+  if (!(side_gray_px > 0) || !(max_side_gray_diff > 0)) return "side_gray_px, max_side_gray_diff: must be > 0";
+  if (!(max_line_offset_px > 0)) return "max_line_offset_px: must be > 0";
   return {};
 }
 
@@ -22,7 +24,131 @@ double UAt(const Segment& s, double v) {
   const double t = (v - s.a.y()) / (s.b.y() - s.a.y());
   return s.a.x() + t * (s.b.x() - s.a.x());
 }
+// Mean grays at +-offset px across a segment (left of its direction, right of it), over its middle.
+Eigen::Vector2d SideGrays(const cv::Mat& g, const Segment& s, double offset) {
+  const Eigen::Vector2d d = s.Dir(), n(-d.y(), d.x());
+  Eigen::Vector2d sum(0, 0);
+  int cnt = 0;
+  for (int k = 2; k <= 8; ++k) {
+    const Eigen::Vector2d p = s.a + (s.b - s.a) * (k / 10.0);
+    const Eigen::Vector2d q0 = p + offset * n, q1 = p - offset * n;
+    const int x0 = static_cast<int>(std::lround(q0.x())), y0 = static_cast<int>(std::lround(q0.y()));
+    const int x1 = static_cast<int>(std::lround(q1.x())), y1 = static_cast<int>(std::lround(q1.y()));
+    if (x0 < 0 || y0 < 0 || x1 < 0 || y1 < 0 || x0 >= g.cols || x1 >= g.cols || y0 >= g.rows || y1 >= g.rows) continue;
+    sum += Eigen::Vector2d(g.at<uchar>(y0, x0), g.at<uchar>(y1, x1));
+    ++cnt;
+  }
+  return cnt ? Eigen::Vector2d(sum / cnt) : Eigen::Vector2d(-1e3, -1e3);
+}
 }  // namespace
+
+std::optional<ChainHeight> HangingChainHeight(const SceneObject& so, const Segments& left, const Segments& right,
+                                              const cv::Mat& lg, const cv::Mat& rg, const StereoCamera& cam,
+                                              const Eigen::Isometry3d& X_FC, const StereoOptions& o) {
+  if (const std::string e = o.Validate(); !e.empty()) throw std::invalid_argument("StereoOptions." + e);
+  if (lg.empty() || rg.empty() || lg.type() != CV_8UC1 || rg.type() != CV_8UC1) return std::nullopt;
+  const View view(cam.intrinsics, X_FC);
+  const double fb = cam.intrinsics.fx * cam.baseline;
+  const double sin_max = std::sin(o.max_angle_rad);
+  std::vector<double> zs;
+  double info = 0;
+  for (int j : so.hanging) {
+    if (j < 0 || j >= static_cast<int>(left.size())) continue;
+    const Segment& L = left[j];
+    const double v0 = std::min(L.a.y(), L.b.y()), v1 = std::max(L.a.y(), L.b.y());
+    if (v1 - v0 < o.min_dv_px) continue;
+    const Eigen::Vector2d upper = L.a.y() < L.b.y() ? L.a : L.b;
+    // The chain on the floor is the farthest it can be: the least disparity.
+    const auto floor = view.OnFloor(upper);
+    if (!floor) continue;
+    const double z_floor = (X_FC.inverse() * *floor).z();
+    if (!(z_floor > 0)) continue;
+    const double d_min = fb / z_floor * (1.0 - o.disparity_window);
+    // Edges are oriented alike in both images only when both run the same way.
+    Segment Lu = L;
+    if (Lu.a.y() > Lu.b.y()) std::swap(Lu.a, Lu.b);
+    const Eigen::Vector2d gl = SideGrays(lg, Lu, o.side_gray_px);
+    int best = -1;
+    double best_cost = 1e18;
+    for (size_t k = 0; k < right.size(); ++k) {
+      Segment R = right[k];
+      if (std::abs(R.b.y() - R.a.y()) < 1.0) continue;
+      if (R.a.y() > R.b.y()) std::swap(R.a, R.b);
+      // Both cameras share one orientation, so the right image's verticals run toward the same
+      // vanishing point: a vertical there, not a line parallel to the left one.
+      if (SinAngle(R.Dir(), view.ImageDirection(Eigen::Vector3d::UnitZ(), 0.5 * (R.a + R.b))) > sin_max) continue;
+      const double r0 = std::max(v0, R.a.y()), r1 = std::min(v1, R.b.y());
+      if (r1 - r0 < o.min_overlap * (v1 - v0)) continue;
+      const double vm = 0.5 * (r0 + r1), disp = UAt(Lu, vm) - UAt(R, vm);
+      if (!(disp > d_min && disp < o.max_disparity_px)) continue;
+      const Eigen::Vector2d gr = SideGrays(rg, R, o.side_gray_px);
+      const double cost = (gl - gr).cwiseAbs().maxCoeff();
+      if (cost > o.max_side_gray_diff) continue;
+      if (cost < best_cost) best_cost = cost, best = static_cast<int>(k);
+    }
+    if (best < 0) continue;
+    Segment R = right[best];
+    if (R.a.y() > R.b.y()) std::swap(R.a, R.b);
+    const double disp = upper.x() - UAt(R, upper.y());
+    if (!(disp > 0)) continue;
+    // The chain's point: the upper end's ray at the stereo depth.
+    const Eigen::Vector3d ray_C = PixelRay(cam.intrinsics, upper);
+    const double Z = fb / disp;
+    const Eigen::Vector3d p_F = X_FC * (ray_C * (Z / ray_C.z()));
+    zs.push_back(p_F.z());
+    // dz/dZ along the ray times sigma_Z = Z^2 / (f b) sigma_d.
+    const double dz = std::abs(view.Ray(upper).z() / ray_C.z()) * Z * Z / fb * o.disparity_sigma_px;
+    info += 1.0 / std::max(dz * dz, 1e-12);
+  }
+  // The chain's own segments that run down the image: horizontal lines at one height z.
+  const Eigen::Isometry3d X_CF = X_FC.inverse();
+  for (int i : so.base) {
+    if (i < 0 || i >= static_cast<int>(left.size())) continue;
+    Segment L = left[i];
+    if (L.a.y() > L.b.y()) std::swap(L.a, L.b);
+    if (L.b.y() - L.a.y() < o.min_dv_px) continue;
+    const Eigen::Vector2d mid = 0.5 * (L.a + L.b);
+    const auto floor = view.OnFloor(mid);
+    if (!floor) continue;
+    const double z_floor = (X_CF * *floor).z();
+    if (!(z_floor > 0)) continue;
+    const double d_min = fb / z_floor * (1.0 - o.disparity_window);
+    const Eigen::Vector2d gl = SideGrays(lg, L, o.side_gray_px);
+    const Eigen::Vector3d ray_C = PixelRay(cam.intrinsics, mid);
+    double best_res = 1e18, best_z = 0, best_Z = 0;
+    for (const Segment& r : right) {
+      Segment R = r;
+      if (R.a.y() > R.b.y()) std::swap(R.a, R.b);
+      if (R.b.y() - R.a.y() < 1.0 || mid.y() < R.a.y() || mid.y() > R.b.y()) continue;
+      const double disp = mid.x() - UAt(R, mid.y());
+      if (!(disp > d_min && disp < o.max_disparity_px)) continue;
+      const double Z = fb / disp;
+      const double z = (X_FC * (ray_C * (Z / ray_C.z()))).z();
+      if (!(z > 0 && z < view.c_F.z())) continue;
+      // The left segment lifted to z, seen from the right camera, must lie on R.
+      const auto A = view.OnFloor(L.a, z), B = view.OnFloor(L.b, z);
+      if (!A || !B) continue;
+      const Eigen::Vector3d shift(cam.baseline, 0, 0);
+      const auto a = Project(cam.intrinsics, X_CF * *A - shift), b = Project(cam.intrinsics, X_CF * *B - shift);
+      if (!a || !b) continue;
+      const double res = std::max(R.DistanceToLine(*a), R.DistanceToLine(*b));
+      if (res > o.max_line_offset_px || res >= best_res) continue;
+      if ((gl - SideGrays(rg, R, o.side_gray_px)).cwiseAbs().maxCoeff() > o.max_side_gray_diff) continue;
+      best_res = res, best_z = z, best_Z = Z;
+    }
+    if (best_res > o.max_line_offset_px) continue;
+    zs.push_back(best_z);
+    const double dz = std::abs(view.Ray(mid).z() / ray_C.z()) * best_Z * best_Z / fb * o.disparity_sigma_px;
+    info += 1.0 / std::max(dz * dz, 1e-12);
+  }
+  if (zs.empty()) return std::nullopt;
+  std::sort(zs.begin(), zs.end());
+  ChainHeight h;
+  h.z = zs[zs.size() / 2];
+  h.sigma = 1.0 / std::sqrt(info);
+  h.matches = static_cast<int>(zs.size());
+  return h;
+}
 
 StereoResult MatchStereo(const ObjectModel& model, const Segments& left, const Segments& right,
                          const StereoCamera& cam, const Eigen::Isometry3d& X_FC, const StereoOptions& o) {

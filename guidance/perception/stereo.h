@@ -4,7 +4,12 @@
 // single-image reconstruction onto the stereo points.
 #include "guidance/geometry/camera.h"
 #include "guidance/perception/classify.h"
+#include "guidance/perception/view.h"
 #include "guidance/perception/lines.h"
+#include "guidance/perception/scene.h"
+
+#include <opencv2/core.hpp>
+#include <optional>
 
 #include <string>
 #include <vector>
@@ -19,6 +24,9 @@ struct StereoOptions {
   double disparity_window = 0.25;    // accept disparities within this fraction of the single-image prediction
   double disparity_sigma_px = 0.25;  // 1-sigma disparity error of a line pair
   int min_points = 2;                // stereo points needed for an s0 estimate
+  double side_gray_px = 3.0;         // how far beside an edge its two grays are sampled
+  double max_side_gray_diff = 10.0;  // corresponding edges: each side's gray differs by less than this
+  double max_line_offset_px = 1.5;   // a lifted chain segment's right image lies this close to its match
   std::string Validate() const;
 };
 
@@ -38,6 +46,22 @@ struct StereoResult {
 // Matches the model's supporting segments (left image) against the right image's segments.
 StereoResult MatchStereo(const ObjectModel& model, const Segments& left, const Segments& right,
                          const StereoCamera& camera, const Eigen::Isometry3d& X_FC, const StereoOptions& options);
+
+// Seed 001, 3.2, for a chain that may not lie on the floor (SceneObject::base_hidden or cut_bottom):
+// its height from stereo. Two kinds of evidence: the verticals hanging from the chain, and the chain's
+// own segments that run down the image (a top face's sides cut by the image's bottom), taken as
+// horizontal lines. A right-image segment matches when it lies nearer than the floor premise allows,
+// is the left one's image at the height its disparity gives (a vertical for a vertical) and has the
+// same grays on both sides (which tells a face's left edge from its right one).
+struct ChainHeight {
+  double z = 0.0;      // m above the floor
+  double sigma = 0.0;  // m, 1-sigma from the disparity error
+  int matches = 0;     // hanging verticals matched
+};
+std::optional<ChainHeight> HangingChainHeight(const SceneObject& object, const Segments& left, const Segments& right,
+                                              const cv::Mat& left_gray, const cv::Mat& right_gray,
+                                              const StereoCamera& camera, const Eigen::Isometry3d& X_FC,
+                                              const StereoOptions& options);
 
 // Scales an obstacle about the camera centre by s (seed 001: the family of objects with one projection),
 // keeping its base on the floor plane of S_F.

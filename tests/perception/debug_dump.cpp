@@ -1,5 +1,5 @@
 // Renders the standard perception test scenes, runs Perceive and writes <dir>/<name>.png debug
-// images with every stage drawn, and prints the obstacles found next to the truth.
+// images with every stage drawn, and prints the obstacles found next to the truth. Usage: DIR [SEED].
 #include "guidance/perception/perception.h"
 #include "scenes.h"
 
@@ -15,6 +15,7 @@ namespace gp = guidance::perception;
 
 int main(int argc, char** argv) {
   const std::string dir = argc > 1 ? argv[1] : ".";
+  const std::uint64_t seed = argc > 2 ? std::strtoull(argv[2], nullptr, 10) : 7;  // the renderer's noise
   struct Case {
     const char* name;
     sim::SimObstacle o;
@@ -28,13 +29,15 @@ int main(int argc, char** argv) {
       {"stairs", Stairs(1.8, 0.0, 0, 1.0, {{0.3, 0.06}, {0.3, 0.06}, {0.6, 0.06}}), 1.7, 35},
       {"cylinder", Cylinder(2.0, 0.2, 0.2, 0.5), 1.7, 35},
       {"bart_box", Box(1.5, 0.0, 10, 0.4, 0.5, 0.45), 1.0, 30},
+      {"box_top_from_above", Box(1.0, 0.05, 0, 0.4, 0.5, 0.45), 1.7, 35},
+      {"box_foot_hidden", Box(1.2, 0.05, 0, 0.4, 0.5, 0.45), 1.7, 35},
   };
   const auto robot = Johnnie();
   for (const auto& c : cases) {
     auto g = EmptyArea();
     Add(g, c.o);
     const auto X = CameraPose(c.h, c.tilt);
-    const guidance::Frame f = Render(g, X, 7);
+    const guidance::Frame f = Render(g, X, seed);
     gp::PerceptionOptions opt;
     const gp::Observation obs = gp::Perceive(f, robot, opt);
     cv::Mat img;

@@ -91,6 +91,59 @@ TEST(Classify, DISABLED_BartSeesTheBox) {
   EXPECT_NEAR(obs.obstacles[0].height, 0.45, 0.01);
 }
 
+// A box so near that its foot is below the image: the lowest edge seen is its top's near edge, with the
+// front face hanging from it to the image's bottom. Taken for a base on the floor it would sit 0.37 m
+// too far; stereo of the hanging edges puts the edge at its height.
+TEST(Stereo, BoxWhoseFootIsBelowTheImageIsPlacedByTheHangingEdges) {
+  const auto truth = Box(1.2, 0.05, 0, 0.4, 0.5, 0.45);
+  const gp::Observation obs = See(truth);
+  ASSERT_EQ(obs.obstacles.size(), 1u);
+  const auto& o = obs.obstacles[0];
+  EXPECT_EQ(o.cls, guidance::ObstacleClass::kGoAround);
+  EXPECT_LT(FootprintError(o, truth.x, truth.y, truth.yaw, truth.length, truth.width), 0.02)
+      << o.pose.x << " " << o.pose.y << " " << o.length << " x " << o.width;
+  EXPECT_NEAR(o.height, 0.45, 0.02);
+  EXPECT_NEAR(gp::BaseDistance(o), 1.0, 0.02);
+  EXPECT_FALSE(o.fully_visible);  // the foot itself was not seen
+  EXPECT_TRUE(obs.flags.partly_outside);
+}
+
+// Nearer still, only the top face is in view, its near edge below the image: stereo lifts the outline
+// to its height; toward the camera the face goes on unseen, so the footprint reaches that way.
+TEST(Stereo, TopFaceSeenFromAboveBoundsTheBox) {
+  const auto truth = Box(1.0, 0.05, 0, 0.4, 0.5, 0.45);
+  const gp::Observation obs = See(truth);
+  ASSERT_EQ(obs.obstacles.size(), 1u);
+  const auto& o = obs.obstacles[0];
+  EXPECT_EQ(o.cls, guidance::ObstacleClass::kGoAround);
+  EXPECT_FALSE(o.fully_visible);
+  EXPECT_NEAR(o.height, 0.45, 0.02);
+  EXPECT_NEAR(o.width, 0.5, 0.02);
+  EXPECT_NEAR(o.pose.y, truth.y, 0.02);
+  EXPECT_LT(o.pose.x - 0.5 * o.length, 0.8);         // covers the true near face
+  EXPECT_NEAR(o.pose.x + 0.5 * o.length, 1.2, 0.02);  // the far face where it is
+}
+
+// Without a right image the hidden foot's place is unknown: the obstacle covers every place it could
+// have, from the farthest the hanging faces allow toward the camera, and says its height is unknown.
+TEST(Stereo, WithoutStereoAHiddenFootIsCoveredNotGuessed) {
+  const auto truth = Box(1.2, 0.05, 0, 0.4, 0.5, 0.45);
+  auto g = EmptyArea();
+  Add(g, truth);
+  gp::PerceptionOptions mono;
+  mono.stereo_use = gp::StereoUse::kOff;
+  const gp::Observation obs = gp::Perceive(Render(g, CameraPose(1.7, 35), 21), Johnnie(), mono);
+  ASSERT_EQ(obs.obstacles.size(), 1u);
+  const auto& o = obs.obstacles[0];
+  EXPECT_EQ(o.cls, guidance::ObstacleClass::kGoAround);
+  EXPECT_FALSE(o.fully_visible);
+  EXPECT_GE(o.sigma_size, 0.5);
+  // The true near face (x = 1.0) and the true far face (x = 1.4) are both inside the footprint.
+  EXPECT_LT(o.pose.x - 0.5 * o.length, 1.0);
+  EXPECT_GT(o.pose.x + 0.5 * o.length, 1.4 - 0.02);
+  EXPECT_LT(std::abs(o.pose.y - truth.y) + 0.5 * truth.width, 0.5 * o.width + 0.02);
+}
+
 TEST(Stereo, ScaleOfEquation4IsOneForATruePose) {
   const gp::Observation obs = See(Box(2.0, 0.1, 30, 0.4, 0.5, 0.45));
   ASSERT_EQ(obs.stereo.size(), 1u);
