@@ -105,13 +105,19 @@ test('Space stops the robot and the mode reads stopped', async () => {
   assert.match(await page.textContent('#mode'), /stopped/);
 });
 
-// Obstacle pixels: at the projected top-face centre of each obstacle the screenshot must differ from
-// the bare floor (sampled at control points far from every obstacle) and from the background.
+// Obstacle pixels: on the projected top face of each obstacle (its centre and four points half way to
+// its corners) the screenshot must differ from the bare floor (sampled at control points far from
+// every obstacle) and from the background at three points of five at least: a foothold's number or
+// the ghost's outline may cover one or two of them.
 async function obstaclePixels(list, minDistance) {
   const pts = [];
-  for (const o of list) {
-    const p = await onCanvas(o.x, o.y, o.z + Math.max(o.height, 0.01));
-    if (p.usable) pts.push([p.x, p.y, o.id, o.cls]);
+  for (const [k, o] of list.entries()) {
+    const c = Math.cos(o.yaw || 0), s = Math.sin(o.yaw || 0);
+    for (const [a, b] of [[0, 0], [0.25, 0.25], [0.25, -0.25], [-0.25, 0.25], [-0.25, -0.25]]) {
+      const dx = a * (o.length || 0), dy = b * (o.width || 0);
+      const p = await onCanvas(o.x + c * dx - s * dy, o.y + s * dx + c * dy, o.z + Math.max(o.height, 0.01));
+      if (p.usable) pts.push([p.x, p.y, o.id, o.cls, k]);
+    }
   }
   const floorPts = [];
   // Bare floor away from the path to the clicked goal (0.6, 1.2), the obstacles and the grid lines.
@@ -127,13 +133,19 @@ async function obstaclePixels(list, minDistance) {
   const floor = px.slice(pts.length);
   const background = [0xdf, 0xe5, 0xec];
   for (const f of floor) assert.ok(colourDistance(f, floor[0]) < 30, `floor control points agree: ${f} vs ${floor[0]}`);
-  const bad = [];
+  const seen = new Map();
   px.slice(0, pts.length).forEach((c, i) => {
     const d = Math.min(...floor.map((f) => colourDistance(c, f)));
-    if (d < minDistance || colourDistance(c, background) < minDistance) bad.push(`${pts[i][2]} (${pts[i][3]}): ${c} vs floor ${floor[0]}`);
+    const k = pts[i][4];
+    const r = seen.get(k) || { id: pts[i][2], cls: pts[i][3], good: 0, all: 0, looks: [] };
+    r.all += 1;
+    if (d >= minDistance && colourDistance(c, background) >= minDistance) r.good += 1;
+    else r.looks.push(String(c));
+    seen.set(k, r);
   });
-  assert.deepEqual(bad, [], `obstacle pixels that look like floor or background: ${bad.join('; ')}`);
-  return pts.length;
+  const bad = [...seen.values()].filter((r) => r.good < Math.min(3, r.all)).map((r) => `${r.id} (${r.cls}): ${r.good}/${r.all} on the obstacle, others ${r.looks.join(' | ')} vs floor ${floor[0]}`);
+  assert.deepEqual(bad, [], `obstacles that look like floor or background: ${bad.join('; ')}`);
+  return seen.size;
 }
 
 test('the 3D canvas shows the true obstacles (ghost) and the map obstacles where they are', async () => {
