@@ -19,6 +19,7 @@ std::string GuidanceOptions::Validate() const {
   if (!(unmeasured_sigma > 0)) return "unmeasured_sigma: must be > 0";
   if (!(boundary_gain >= 0 && boundary_gain <= 1)) return "boundary_gain: must be in [0, 1]";
   if (!(boundary_max_offset >= 0 && boundary_max_yaw >= 0)) return "boundary_max_*: must be >= 0";
+  if (!(boundary_gate >= 0 && boundary_gate_per_m >= 0)) return "boundary_gate, boundary_gate_per_m: must be >= 0";
   if (!(max_view_range > 0)) return "max_view_range: must be > 0";
   return {};
 }
@@ -162,6 +163,7 @@ void Guidance::CorrectFromBoundary(const Observation& obs) {
     const Eigen::Vector2d t = (q - p).normalized();
     const Eigen::Vector2d nrm(-t.y(), t.x());
     const double off = (p - mid).dot(nrm);  // move the seen edge onto the known one along its normal
+    if (std::abs(off) > options_.boundary_gate + options_.boundary_gate_per_m * walked_since_correction_) continue;
     sum_yaw += best_dyaw, n_yaw += 1;
     sum_off += off * nrm, n_off += 1;
   }
@@ -173,6 +175,7 @@ void Guidance::CorrectFromBoundary(const Observation& obs) {
   const Pose2 R{0, 0, dyaw};
   const Eigen::Vector2d p = pivot + R.Apply(X_WF_.p() - pivot) + doff;
   X_WF_ = {p.x(), p.y(), WrapAngle(X_WF_.yaw + dyaw)};
+  walked_since_correction_ = 0.0;
 }
 
 StepCommand Guidance::NextStep(Foot stance, CycleTiming* timing) {
@@ -287,6 +290,7 @@ StepCommand Guidance::NextStep(Foot stance, CycleTiming* timing) {
 void Guidance::OnStepDone(const Odometry& odometry) {
   map_.MoveToNextFoot(odometry);
   X_WF_ = X_WF_.Compose(odometry.X_F0F1);
+  walked_since_correction_ += 0.5 * odometry.X_F0F1.p().norm();  // about the robot centre's travel
   stance_z_W_ += odometry.dz;
   swing_F_ = odometry.X_F0F1.Inverse();  // the old stance foot, seen from the new one
   swing_z_F_ = -odometry.dz;

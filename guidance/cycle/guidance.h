@@ -30,6 +30,11 @@ struct GuidanceOptions {
   double boundary_gain = 0.5;       // share of the seen-boundary pose correction applied per step (0: odometry only)
   double boundary_max_offset = 0.15;  // m, larger disagreements with the known area are not corrections
   double boundary_max_yaw = 0.08;     // rad
+  // A seen edge corrects the pose only when it agrees with the known one within what the odometry can
+  // have drifted since the last correction: this much (m) plus boundary_gate_per_m per metre walked.
+  // A larger disagreement is a misread edge (far, during a turn), not drift.
+  double boundary_gate = 0.03;
+  double boundary_gate_per_m = 0.03;
   double max_view_range = 5.0;      // m, the floor seen beyond this is not "seen empty" (map removal)
   double weak_confirmation_factor = 10.0;  // sigma scale of a track's copy that only confirms it is there
   double unmeasured_sigma = 0.25;   // m, an observation's sigma_size from which its size counts as not measured
@@ -84,6 +89,7 @@ class Guidance final : public StepSource {
   PlanResult plan_;
   StepCommand last_command_;
   Gaze gaze_;
+  double walked_since_correction_ = 0.0;  // m, odometry since the last boundary correction
   double limit_scale_ = 1.0;  // the deadline (or node budget) grows by this after missed deadlines
   int untrusted_steps_ = 0;
   bool trusted_this_step_ = false;

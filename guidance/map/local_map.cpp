@@ -137,7 +137,16 @@ MapUpdateStats LocalMap::Update(const MapObservation& obs) {
       const Obstacle& t = obstacles_[i];
       // A partial view centred on a fully seen track is a piece of it (a close-up of one step of a
       // staircase, a box cut by the image's edge), whatever class the cut outline suggests.
-      const bool piece = !o.fully_visible && t.fully_visible && NearPolygon(Footprint(t), o.pose.p(), options_.match_distance);
+      // Likewise any view lying wholly on a settled staircase: its treads and risers seen close up or
+      // from the side read as boxes and walls, never as the staircase they are.
+      const TrackState& ts = state_[i];
+      const Polygon2 of = Footprint(o);
+      const bool on_stairs = t.cls == ObstacleClass::kStairs && ts.full_views >= options_.settled_views &&
+                             std::all_of(of.begin(), of.end(), [&](const Eigen::Vector2d& c) {
+                               return NearPolygon(Footprint(t), c, options_.match_distance);
+                             });
+      const bool piece = (!o.fully_visible && t.fully_visible && NearPolygon(Footprint(t), o.pose.p(), options_.match_distance)) ||
+                         (on_stairs && o.cls != ObstacleClass::kStairs);
       if (!piece && (matched[i] || !Compatible(t.cls, o.cls))) continue;
       const double d = (t.pose.p() - o.pose.p()).norm();
       const double gate = options_.match_distance + options_.gate_sigmas * std::hypot(t.sigma_pos, o.sigma_pos);
@@ -177,6 +186,11 @@ MapUpdateStats LocalMap::Update(const MapObservation& obs) {
       dyaw = WrapAngle(a.pose.yaw - t.pose.yaw);
       if (std::abs(dyaw) > kPi / 2) a.pose.yaw = WrapAngle(a.pose.yaw + kPi);
       dyaw = WrapAngle(a.pose.yaw - t.pose.yaw);
+    }
+    if (t.cls == ObstacleClass::kStairs && a.cls != ObstacleClass::kStairs && s.full_views >= options_.settled_views) {
+      --stats.fused;  // a piece of a settled staircase: it confirms the track, nothing more
+      ++stats.confirmed;
+      continue;
     }
     if (!a.fully_visible && t.fully_visible) {
       // A partial view of a fully seen obstacle: its size, class and centre rest on a cut outline, but
@@ -259,9 +273,11 @@ MapUpdateStats LocalMap::Update(const MapObservation& obs) {
       const bool in_view = std::all_of(fp.begin(), fp.end(), [&](const Eigen::Vector2d& c) {
         return InsideWithMargin(obs.visible_F, c, options_.view_margin);
       });
-      const bool seen_free = InsideWithMargin(obs.free_region_F, obstacles_[i].pose.p(), options_.view_margin);
-      // Only a place wholly in view counts: a centre "seen free" beside the robot is more likely
-      // a staircase's tread taken for floor than an obstacle gone.
+      // Only a place wholly in view and wholly seen as floor counts: a centre "seen free" is more
+      // likely a staircase's tread taken for floor (its first riser below the image) than one gone.
+      const bool seen_free = std::all_of(fp.begin(), fp.end(), [&](const Eigen::Vector2d& c) {
+        return InsideWithMargin(obs.free_region_F, c, options_.view_margin);
+      });
       if (in_view && seen_free) state_[i].misses = std::max(state_[i].misses + 1, options_.misses_to_remove);
       else if (in_view) ++state_[i].misses;
       if (state_[i].misses >= options_.misses_to_remove) {

@@ -1119,6 +1119,7 @@ struct GoalNode {
   double apex = 0.0;
   double geo_stance = 0.0, geo_swing = 0.0;  // the feet's geodesics to s.target (when usable)
   double h_terminal = 0.0;                   // h_T(s)
+  double border = 0.0;                       // the BorderPenalty part of g
 };
 
 std::vector<PlannedStep> PathTo(const std::vector<GoalNode>& nodes, int i, const RobotModel& r) {
@@ -1223,6 +1224,14 @@ struct OpenList {
   }
 };
 
+// The extra cost of a foothold near the walking area's edge (PlannerOptions::border_cost); >= 0, so the
+// goal search's bounds stay admissible.
+double BorderPenalty(const Eigen::Vector2d& p, const Polygon2& area, const PlannerOptions& o) {
+  if (area.size() < 3 || !(o.border_cost > 0)) return 0.0;
+  const double d = PointInPolygon(area, p) ? DistanceToBoundary(area, p) : 0.0;
+  return o.border_cost * std::max(0.0, 1.0 - d / o.border_clearance);
+}
+
 // Weighted A* passes with decreasing weights (anytime, like ARA*): each pass orders by g + w h and
 // prunes by the incumbent's cost with the admissible g + h; the pass with w = 1 proves the optimum.
 // Heuristics are evaluated lazily: a child enters the open list with a cheap lower bound (exact X_mid,
@@ -1297,7 +1306,7 @@ PlanResult PlanGoal(Problem& pb, const PlanRequest& req, Deadline& dl) {
         int target = ps.target;
         double dist = kInf;
         while (target < n_targets && (dist = (mid - pb.targets[static_cast<size_t>(target)]).norm()) <= tol) ++target;
-        const double g = parent.g + p.cost;
+        const double g = parent.g + p.cost + BorderPenalty(t.p(), req.area_F, o);
         const int depth = ps.depth + 1;
         double hv = 0.0;
         if (target < n_targets) {
@@ -1363,10 +1372,13 @@ PlanResult PlanGoal(Problem& pb, const PlanRequest& req, Deadline& dl) {
       }
       node.s.stance = e.child.stance;
       node.apex = e.apex_z;
+      node.border = par.border + BorderPenalty(t.p(), req.area_F, o);
       closed.Add(k, pd.g, node.s.depth);
       expanded.push_back(node);
       const int ei = static_cast<int>(expanded.size() - 1);
-      if (node.h_terminal < best_partial_h) best_partial_h = node.h_terminal, best_partial = ei;
+      // The partial sequence kept for a deadline: the one that got closest, its edge penalties counted.
+      const double reach = node.h_terminal + node.border;
+      if (reach < best_partial_h) best_partial_h = reach, best_partial = ei;
       if (terminal) {
         found = ei;
         found_f = pd.g + hv;
@@ -1383,7 +1395,8 @@ PlanResult PlanGoal(Problem& pb, const PlanRequest& req, Deadline& dl) {
     if (aborted) {
       if (best_partial >= 0) {
         partial_steps = PathTo(expanded, best_partial, r);
-        partial_cost = expanded[static_cast<size_t>(best_partial)].g + best_partial_h;
+        const GoalNode& bp = expanded[static_cast<size_t>(best_partial)];
+        partial_cost = bp.g + bp.h_terminal;
       }
       break;
     }
@@ -1441,7 +1454,7 @@ PlanResult PlanGoalExhaustive(Problem& pb, const PlanRequest& req) {
       State c = e.child;
       c.target = AdvanceTargets(c, cur.s.target, pb.targets, req.goal_tolerance);
       const int parent = static_cast<int>(path.size() - 1);
-      path.push_back({c, parent, static_cast<int>(i), cur.g + p.cost, e.apex_z});
+      path.push_back({c, parent, static_cast<int>(i), cur.g + p.cost + BorderPenalty(c.stance.pose.p(), req.area_F, pb.options), e.apex_z});
       if (c.target >= n_targets || c.depth >= pb.options.horizon_steps) {
         const double f = path.back().g + h(c);
         if (f < best) best = f, best_path = path, best_reaches = c.target >= n_targets;
@@ -1524,6 +1537,8 @@ std::string PlannerOptions::Validate() const {
   if (!(key_quantum > 0) || key_quantum > 1e-3) return "planner: key_quantum must be in (0, 1e-3]";
   if (!(ratio_tolerance >= 0)) return "planner: ratio_tolerance must be >= 0";
   if (max_ratio_iterations < 1) return "planner: max_ratio_iterations must be >= 1";
+  if (!(border_clearance > 0) || !std::isfinite(border_clearance)) return "planner: border_clearance must be > 0 m";
+  if (!(border_cost >= 0) || !std::isfinite(border_cost)) return "planner: border_cost must be >= 0";
   if (!(heuristic_grid >= 1e-4) || heuristic_grid > 0.1) return "planner: heuristic_grid must be in [1e-4, 0.1] m";
   if (heuristic_max_cells < 16 || heuristic_max_cells > 100000)
     return "planner: heuristic_max_cells must be in [16, 100000]";

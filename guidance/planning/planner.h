@@ -37,6 +37,11 @@ struct PlannerOptions {
   // A current foot overlapping an obstacle by more than this (m, in the plane and in height) stands
   // inside it: the call returns kBlocked naming it.
   double inside_tolerance = 0.002;
+  // Goal search: a foothold nearer the walking area's edge than border_clearance (m) costs up to
+  // border_cost (in units of the primitives' k) more, linearly across that band. The pose is known to a
+  // few cm only: around an obstacle the robot takes the open side rather than squeeze along the edge.
+  double border_clearance = 0.35;
+  double border_cost = 1.0;              // 0: off
   std::string Validate() const;
 };
 

@@ -239,6 +239,42 @@ TEST(LocalMap, KeepsOutOfViewRemovesWhenSeenEmpty) {
   EXPECT_TRUE(map.obstacles().empty());
 }
 
+// A settled staircase seen close up or from the side: a riser read as a wall, a tread with its
+// neighbours read as a box. Such views lying on it confirm it and add no track (a phantom box on the
+// stairs kept the robot off them). Its centre seen as floor while its first riser is not (a tread
+// taken for floor, the riser below the image) removes nothing.
+TEST(LocalMap, ViewsLyingOnASettledStaircaseAreItsPieces) {
+  LocalMap map;
+  MapObservation a;
+  a.visible_F = Rect(0.1, 4, -1.5, 1.5);
+  Obstacle stairs = Obs(1.6, 0.0, 0.0, 0.01, ObstacleClass::kStairs);
+  stairs.length = 1.2, stairs.width = 1.0, stairs.height = 0.18;
+  stairs.steps = {{0.3, 0.06}, {0.3, 0.06}, {0.6, 0.06}};
+  a.obstacles = {stairs};
+  for (int i = 0; i < map.options().settled_views; ++i) map.Update(a);
+  Obstacle wall = Obs(1.3, 0.0, 0.0, 0.003);  // a fully seen go-around "box" on tread 2
+  wall.length = 0.17, wall.width = 0.9, wall.height = 0.48;
+  MapObservation b;
+  b.visible_F = Rect(1.1, 2.4, -0.6, 0.6);
+  b.obstacles = {wall};
+  const MapUpdateStats s = map.Update(b);
+  EXPECT_EQ(s.added, 0);
+  EXPECT_EQ(s.confirmed, 1);
+  ASSERT_EQ(map.obstacles().size(), 1u);
+  EXPECT_EQ(map.obstacles()[0].cls, ObstacleClass::kStairs);
+  EXPECT_NEAR(map.obstacles()[0].pose.x, 1.6, 0.003);
+  // The whole staircase in view, its centre and the far treads seen as floor, the first riser not.
+  MapObservation tread;
+  tread.visible_F = Rect(0.5, 3, -1, 1);
+  tread.free_region_F = Rect(1.3, 3, -1, 1);
+  for (int i = 0; i < map.options().misses_to_remove - 1; ++i) EXPECT_EQ(map.Update(tread).removed, 0);
+  // All of it seen as floor: gone.
+  MapObservation gone;
+  gone.visible_F = Rect(0.5, 3, -1, 1);
+  gone.free_region_F = Rect(0.5, 3, -1, 1);
+  EXPECT_EQ(map.Update(gone).removed, 1);
+}
+
 TEST(LocalMap, MoveToNextFootAndBackIsExact) {
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> u(-1, 1);

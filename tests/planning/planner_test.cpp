@@ -203,6 +203,33 @@ TEST(Planner, JohnnieWalksAroundBoxClosedLoop) {
   EXPECT_GT(max_dev, 0.25 + 0.06);  // it went around the 0.5 m wide box, not through it
 }
 
+// The box stands a little toward the open side, so that squeezing between it and the area's edge is
+// the shorter way. The pose is known to a few cm only: with the edge's cost (PlannerOptions::border_cost)
+// the robot goes round on the open side; without it, along the edge.
+double LeastEdgeClearanceAroundBox(double border_cost) {
+  Walker w{Johnnie()};
+  w.options.border_cost = border_cost;
+  w.world = {Box(4, ObstacleClass::kGoAround, 1.5, 0.02, 0.0, 0.4, 0.5, 0.45)};
+  w.goal_W = Eigen::Vector2d(3.0, 0.0);
+  w.area_W = Rect(-1, 5, -0.62, 1.5);
+  w.Init();
+  double least = 1e9;
+  for (int i = 0; i < 40; ++i) {
+    if ((w.Midpoint() - *w.goal_W).norm() <= 0.15) break;
+    if (!w.Step()) return -1.0;
+    least = std::min(least, w.X_WF.y + 0.62);
+  }
+  EXPECT_LE((w.Midpoint() - *w.goal_W).norm(), 0.15);
+  return least;
+}
+
+TEST(Planner, JohnnieGoesRoundABoxOnTheOpenSideRatherThanAlongTheAreasEdge) {
+  const double with_cost = LeastEdgeClearanceAroundBox(PlannerOptions{}.border_cost);
+  const double without = LeastEdgeClearanceAroundBox(0.0);
+  EXPECT_GT(with_cost, 0.35) << "without the edge's cost: " << without;
+  EXPECT_LT(without, 0.2);
+}
+
 TEST(Planner, JohnnieClimbsThreeStepStaircaseClosedLoop) {
   Walker w{Johnnie()};
   w.world = {Stairs(5, 1.2, 0.1, 1.0, {{0.30, 0.06}, {0.30, 0.06}, {0.60, 0.06}})};
