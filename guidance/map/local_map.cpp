@@ -132,25 +132,26 @@ MapUpdateStats LocalMap::Update(const MapObservation& obs) {
   for (const Obstacle& o : obs.obstacles) {
     // Nearest compatible, still unmatched track inside the gate.
     int best = -1;
+    bool best_on_stairs = false;
     double best_d = std::numeric_limits<double>::infinity();
+    const Polygon2 of = Footprint(o);
     for (size_t i = 0; i < obstacles_.size(); ++i) {
       const Obstacle& t = obstacles_[i];
+      const Polygon2 tf = Footprint(t);
       // A partial view centred on a fully seen track is a piece of it (a close-up of one step of a
       // staircase, a box cut by the image's edge), whatever class the cut outline suggests.
-      // Likewise any view lying wholly on a settled staircase: its treads and risers seen close up or
-      // from the side read as boxes and walls, never as the staircase they are.
-      const TrackState& ts = state_[i];
-      const Polygon2 of = Footprint(o);
-      const bool on_stairs = t.cls == ObstacleClass::kStairs && ts.full_views >= options_.settled_views &&
+      // Likewise any other class's view lying wholly on a settled staircase: its treads and risers seen
+      // close up or from the side read as boxes and walls, never as the staircase they are.
+      const bool on_stairs = t.cls == ObstacleClass::kStairs && o.cls != ObstacleClass::kStairs &&
+                             state_[i].full_views >= options_.settled_views &&
                              std::all_of(of.begin(), of.end(), [&](const Eigen::Vector2d& c) {
-                               return NearPolygon(Footprint(t), c, options_.match_distance);
+                               return NearPolygon(tf, c, options_.match_distance);
                              });
-      const bool piece = (!o.fully_visible && t.fully_visible && NearPolygon(Footprint(t), o.pose.p(), options_.match_distance)) ||
-                         (on_stairs && o.cls != ObstacleClass::kStairs);
+      const bool piece = on_stairs || (!o.fully_visible && t.fully_visible && NearPolygon(tf, o.pose.p(), options_.match_distance));
       if (!piece && (matched[i] || !Compatible(t.cls, o.cls))) continue;
       const double d = (t.pose.p() - o.pose.p()).norm();
       const double gate = options_.match_distance + options_.gate_sigmas * std::hypot(t.sigma_pos, o.sigma_pos);
-      if ((piece || d < gate) && d < best_d) best_d = d, best = static_cast<int>(i);
+      if ((piece || d < gate) && d < best_d) best_d = d, best = static_cast<int>(i), best_on_stairs = on_stairs;
     }
     const auto cls_index = static_cast<size_t>(o.cls);
     const double vote = 1.0 / std::max(o.sigma_pos * o.sigma_pos, 1e-12);
@@ -187,8 +188,8 @@ MapUpdateStats LocalMap::Update(const MapObservation& obs) {
       if (std::abs(dyaw) > kPi / 2) a.pose.yaw = WrapAngle(a.pose.yaw + kPi);
       dyaw = WrapAngle(a.pose.yaw - t.pose.yaw);
     }
-    if (t.cls == ObstacleClass::kStairs && a.cls != ObstacleClass::kStairs && s.full_views >= options_.settled_views) {
-      --stats.fused;  // a piece of a settled staircase: it confirms the track, nothing more
+    if (best_on_stairs && a.fully_visible) {
+      --stats.fused;  // a fully seen "box" on a settled staircase: it confirms the track, nothing more
       ++stats.confirmed;
       continue;
     }

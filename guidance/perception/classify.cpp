@@ -271,8 +271,7 @@ std::vector<ObjectModel> ClassifyObjects(const SceneAnalysis& scene, const Camer
       } else {
         for (int j : so.hanging) {
           const Segment& s = S[j];
-          const Eigen::Vector2d up = s.a.y() < s.b.y() ? s.a : s.b, low = s.a.y() < s.b.y() ? s.b : s.a;
-          const auto fu = view.OnFloor(up), fl = view.OnFloor(low);
+          const auto fu = view.OnFloor(s.Upper()), fl = view.OnFloor(s.Lower());
           if (!fu || !fl) continue;
           const double du = (fu->head<2>() - view.c_F.head<2>()).norm(), dl = (fl->head<2>() - view.c_F.head<2>()).norm();
           if (du > 1e-6) base_z = std::max(base_z, cam_h * (1.0 - dl / du));
@@ -299,7 +298,7 @@ std::vector<ObjectModel> ClassifyObjects(const SceneAnalysis& scene, const Camer
     for (int j : so.edges) {
       if (!vertical[j]) continue;
       const Segment& s = S[j];
-      const Eigen::Vector2d lower = s.a.y() > s.b.y() ? s.a : s.b, upper = s.a.y() > s.b.y() ? s.b : s.a;
+      const Eigen::Vector2d &lower = s.Lower(), &upper = s.Upper();
       const auto foot = view.OnFloor(lower, base_z);
       if (!foot) continue;
       // Only edges whose foot lies on the base chain stand on the floor.
@@ -506,13 +505,12 @@ std::vector<ObjectModel> ClassifyObjects(const SceneAnalysis& scene, const Camer
       // The hanging verticals stand below the chain: stereo checks them with the rest.
       for (int j : so.hanging) {
         const Segment& s = S[j];
-        const Eigen::Vector2d up = s.a.y() < s.b.y() ? s.a : s.b, low = s.a.y() < s.b.y() ? s.b : s.a;
-        const auto top = view.OnFloor(up, base_z);
+        const auto top = view.OnFloor(s.Upper(), base_z);
         if (!top) continue;
-        const auto bottom = OnVertical(view, low, *top);
+        const auto bottom = OnVertical(view, s.Lower(), *top);
         if (!bottom) continue;
         EdgeUse u{j, *top, *bottom, EdgeUse::Kind::kVertical};
-        if (up == s.b) std::swap(u.p0_F, u.p1_F);
+        if (&s.Upper() == &s.b) std::swap(u.p0_F, u.p1_F);
         model.support.push_back(u);
       }
     }

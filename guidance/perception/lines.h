@@ -40,6 +40,9 @@ struct Segment {
   LineMoments moments;
   double Length() const { return (b - a).norm(); }
   Eigen::Vector2d Dir() const { return (b - a).normalized(); }
+  // The endpoint higher in the image (smaller v) and the lower one.
+  const Eigen::Vector2d& Upper() const { return a.y() < b.y() ? a : b; }
+  const Eigen::Vector2d& Lower() const { return a.y() < b.y() ? b : a; }
   // Homogeneous image line l with l . [u v 1] = 0 and (l0, l1) a unit normal.
   Eigen::Vector3d Line() const;
   double DistanceToLine(const Eigen::Vector2d& p) const;

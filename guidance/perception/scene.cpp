@@ -78,6 +78,11 @@ SceneAnalysis AnalyseScene(const Segments& segments, const CameraIntrinsics& K, 
   const View view(K, X_FC);
   const int W = K.width, H = K.height;
 
+  // Eq. (4): a segment along the image of the vertical at its middle.
+  auto image_vertical = [&](const Segment& s) {
+    return SinAngle(s.Dir(), view.ImageDirection(Eigen::Vector3d::UnitZ(), 0.5 * (s.a + s.b))) < std::sin(o.vertical_angle_rad);
+  };
+
   // --- 3.A: the set E, lowest segment in each sampled column (below the horizon only).
   const int ncol = (W + o.column_step_px - 1) / o.column_step_px;
   std::vector<double> best_v(ncol, -1e9);
@@ -86,12 +91,10 @@ SceneAnalysis AnalyseScene(const Segments& segments, const CameraIntrinsics& K, 
   for (int i = 0; i < n; ++i) {
     const Segment& s = S[i];
     if (std::abs(s.b.x() - s.a.x()) < 0.5) continue;
-    const Eigen::Vector2d low = s.a.y() > s.b.y() ? s.a : s.b;
-    if (!view.OnFloor(low)) continue;  // above the horizon: never the floor's edge
+    if (!view.OnFloor(s.Lower())) continue;  // above the horizon: never the floor's edge
     // Image verticals (eq. (4)) are the sides of solids standing on the floor: they bound D but are
     // never floor edges, so they do not enter E.
-    if (SinAngle(s.Dir(), view.ImageDirection(Eigen::Vector3d::UnitZ(), 0.5 * (s.a + s.b))) < std::sin(o.vertical_angle_rad))
-      is_vertical[i] = 1;
+    if (image_vertical(s)) is_vertical[i] = 1;
     const double u0 = std::min(s.a.x(), s.b.x()), u1 = std::max(s.a.x(), s.b.x());
     for (int c = std::max(0, static_cast<int>(std::ceil(u0 / o.column_step_px)));
          c < ncol && c * o.column_step_px <= u1; ++c) {
@@ -234,20 +237,16 @@ SceneAnalysis AnalyseScene(const Segments& segments, const CameraIntrinsics& K, 
   for (int j = 0; j < n; ++j) {
     const Segment& s = S[j];
     if (in_e[j] || s.Length() < 2 * o.coterm_px) continue;
-    const Eigen::Vector2d mid = 0.5 * (s.a + s.b);
-    if (!view.OnFloor(mid) || SinAngle(s.Dir(), view.ImageDirection(Eigen::Vector3d::UnitZ(), mid)) >= std::sin(o.vertical_angle_rad))
-      continue;
-    hangs[j] = 1;
+    hangs[j] = view.OnFloor(0.5 * (s.a + s.b)) && image_vertical(s);
   }
   for (auto& obj : sa.objects) {
     for (int i : obj.base) obj.cut_bottom = obj.cut_bottom || std::max(S[i].a.y(), S[i].b.y()) >= H - 1 - o.border_margin_px;
     for (int j = 0; j < n; ++j) {
       if (!hangs[j]) continue;
       const Segment& s = S[j];
-      const Eigen::Vector2d upper = s.a.y() < s.b.y() ? s.a : s.b, lower = s.a.y() < s.b.y() ? s.b : s.a;
-      if (lower.y() < H - 1 - o.border_margin_px) continue;
+      if (s.Lower().y() < H - 1 - o.border_margin_px) continue;
       bool on_chain = false;
-      for (int i : obj.base) on_chain = on_chain || PointSegDist(upper, S[i]) <= o.coterm_px;
+      for (int i : obj.base) on_chain = on_chain || PointSegDist(s.Upper(), S[i]) <= o.coterm_px;
       if (!on_chain) continue;
       obj.hanging.push_back(j);
       obj.base_hidden = obj.touches_border = true;

@@ -48,22 +48,35 @@ std::optional<ChainHeight> HangingChainHeight(const SceneObject& so, const Segme
   if (const std::string e = o.Validate(); !e.empty()) throw std::invalid_argument("StereoOptions." + e);
   if (lg.empty() || rg.empty() || lg.type() != CV_8UC1 || rg.type() != CV_8UC1) return std::nullopt;
   const View view(cam.intrinsics, X_FC);
+  const Eigen::Isometry3d X_CF = X_FC.inverse();
   const double fb = cam.intrinsics.fx * cam.baseline;
   const double sin_max = std::sin(o.max_angle_rad);
+  // A pixel's point on the floor is the farthest the chain can be: the least disparity it may have.
+  auto least_disparity = [&](const Eigen::Vector2d& m) -> std::optional<double> {
+    const auto floor = view.OnFloor(m);
+    if (!floor) return std::nullopt;
+    const double z_floor = (X_CF * *floor).z();
+    if (!(z_floor > 0)) return std::nullopt;
+    return fb / z_floor * (1.0 - o.disparity_window);
+  };
+  // A stereo height of the chain at pixel m with depth Z, weighted by its error along the ray
+  // (dz/dZ times sigma_Z = Z^2 / (f b) sigma_d).
   std::vector<double> zs;
   double info = 0;
+  auto add = [&](const Eigen::Vector2d& m, double Z) {
+    const Eigen::Vector3d ray_C = PixelRay(cam.intrinsics, m);
+    zs.push_back((X_FC * (ray_C * (Z / ray_C.z()))).z());
+    const double dz = std::abs(view.Ray(m).z() / ray_C.z()) * Z * Z / fb * o.disparity_sigma_px;
+    info += 1.0 / std::max(dz * dz, 1e-12);
+  };
   for (int j : so.hanging) {
     if (j < 0 || j >= static_cast<int>(left.size())) continue;
     const Segment& L = left[j];
     const double v0 = std::min(L.a.y(), L.b.y()), v1 = std::max(L.a.y(), L.b.y());
     if (v1 - v0 < o.min_dv_px) continue;
-    const Eigen::Vector2d upper = L.a.y() < L.b.y() ? L.a : L.b;
-    // The chain on the floor is the farthest it can be: the least disparity.
-    const auto floor = view.OnFloor(upper);
-    if (!floor) continue;
-    const double z_floor = (X_FC.inverse() * *floor).z();
-    if (!(z_floor > 0)) continue;
-    const double d_min = fb / z_floor * (1.0 - o.disparity_window);
+    const Eigen::Vector2d& upper = L.Upper();
+    const auto d_min = least_disparity(upper);
+    if (!d_min) continue;
     // Edges are oriented alike in both images only when both run the same way.
     Segment Lu = L;
     if (Lu.a.y() > Lu.b.y()) std::swap(Lu.a, Lu.b);
@@ -80,7 +93,7 @@ std::optional<ChainHeight> HangingChainHeight(const SceneObject& so, const Segme
       const double r0 = std::max(v0, R.a.y()), r1 = std::min(v1, R.b.y());
       if (r1 - r0 < o.min_overlap * (v1 - v0)) continue;
       const double vm = 0.5 * (r0 + r1), disp = UAt(Lu, vm) - UAt(R, vm);
-      if (!(disp > d_min && disp < o.max_disparity_px)) continue;
+      if (!(disp > *d_min && disp < o.max_disparity_px)) continue;
       const Eigen::Vector2d gr = SideGrays(rg, R, o.side_gray_px);
       const double cost = (gl - gr).cwiseAbs().maxCoeff();
       if (cost > o.max_side_gray_diff) continue;
@@ -90,38 +103,26 @@ std::optional<ChainHeight> HangingChainHeight(const SceneObject& so, const Segme
     Segment R = right[best];
     if (R.a.y() > R.b.y()) std::swap(R.a, R.b);
     const double disp = upper.x() - UAt(R, upper.y());
-    if (!(disp > 0)) continue;
-    // The chain's point: the upper end's ray at the stereo depth.
-    const Eigen::Vector3d ray_C = PixelRay(cam.intrinsics, upper);
-    const double Z = fb / disp;
-    const Eigen::Vector3d p_F = X_FC * (ray_C * (Z / ray_C.z()));
-    zs.push_back(p_F.z());
-    // dz/dZ along the ray times sigma_Z = Z^2 / (f b) sigma_d.
-    const double dz = std::abs(view.Ray(upper).z() / ray_C.z()) * Z * Z / fb * o.disparity_sigma_px;
-    info += 1.0 / std::max(dz * dz, 1e-12);
+    if (disp > 0) add(upper, fb / disp);  // the chain's point: the upper end's ray at the stereo depth
   }
   // The chain's own segments that run down the image: horizontal lines at one height z.
-  const Eigen::Isometry3d X_CF = X_FC.inverse();
   for (int i : so.base) {
     if (i < 0 || i >= static_cast<int>(left.size())) continue;
     Segment L = left[i];
     if (L.a.y() > L.b.y()) std::swap(L.a, L.b);
     if (L.b.y() - L.a.y() < o.min_dv_px) continue;
     const Eigen::Vector2d mid = 0.5 * (L.a + L.b);
-    const auto floor = view.OnFloor(mid);
-    if (!floor) continue;
-    const double z_floor = (X_CF * *floor).z();
-    if (!(z_floor > 0)) continue;
-    const double d_min = fb / z_floor * (1.0 - o.disparity_window);
+    const auto d_min = least_disparity(mid);
+    if (!d_min) continue;
     const Eigen::Vector2d gl = SideGrays(lg, L, o.side_gray_px);
     const Eigen::Vector3d ray_C = PixelRay(cam.intrinsics, mid);
-    double best_res = 1e18, best_z = 0, best_Z = 0;
+    double best_res = 1e18, best_Z = 0;
     for (const Segment& r : right) {
       Segment R = r;
       if (R.a.y() > R.b.y()) std::swap(R.a, R.b);
       if (R.b.y() - R.a.y() < 1.0 || mid.y() < R.a.y() || mid.y() > R.b.y()) continue;
       const double disp = mid.x() - UAt(R, mid.y());
-      if (!(disp > d_min && disp < o.max_disparity_px)) continue;
+      if (!(disp > *d_min && disp < o.max_disparity_px)) continue;
       const double Z = fb / disp;
       const double z = (X_FC * (ray_C * (Z / ray_C.z()))).z();
       if (!(z > 0 && z < view.c_F.z())) continue;
@@ -134,19 +135,15 @@ std::optional<ChainHeight> HangingChainHeight(const SceneObject& so, const Segme
       const double res = std::max(R.DistanceToLine(*a), R.DistanceToLine(*b));
       if (res > o.max_line_offset_px || res >= best_res) continue;
       if ((gl - SideGrays(rg, R, o.side_gray_px)).cwiseAbs().maxCoeff() > o.max_side_gray_diff) continue;
-      best_res = res, best_z = z, best_Z = Z;
+      best_res = res, best_Z = Z;
     }
-    if (best_res > o.max_line_offset_px) continue;
-    zs.push_back(best_z);
-    const double dz = std::abs(view.Ray(mid).z() / ray_C.z()) * best_Z * best_Z / fb * o.disparity_sigma_px;
-    info += 1.0 / std::max(dz * dz, 1e-12);
+    if (best_res <= o.max_line_offset_px) add(mid, best_Z);
   }
   if (zs.empty()) return std::nullopt;
   std::sort(zs.begin(), zs.end());
   ChainHeight h;
   h.z = zs[zs.size() / 2];
   h.sigma = 1.0 / std::sqrt(info);
-  h.matches = static_cast<int>(zs.size());
   return h;
 }
 

@@ -56,7 +56,6 @@ StereoResult MatchStereo(const ObjectModel& model, const Segments& left, const S
 struct ChainHeight {
   double z = 0.0;      // m above the floor
   double sigma = 0.0;  // m, 1-sigma from the disparity error
-  int matches = 0;     // hanging verticals matched
 };
 std::optional<ChainHeight> HangingChainHeight(const SceneObject& object, const Segments& left, const Segments& right,
                                               const cv::Mat& left_gray, const cv::Mat& right_gray,

@@ -1372,7 +1372,7 @@ PlanResult PlanGoal(Problem& pb, const PlanRequest& req, Deadline& dl) {
       }
       node.s.stance = e.child.stance;
       node.apex = e.apex_z;
-      node.border = par.border + BorderPenalty(t.p(), req.area_F, o);
+      node.border = par.border + (pd.g - par.g - p.cost);  // what expand added to g for this foothold
       closed.Add(k, pd.g, node.s.depth);
       expanded.push_back(node);
       const int ei = static_cast<int>(expanded.size() - 1);

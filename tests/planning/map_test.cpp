@@ -20,6 +20,14 @@ Obstacle Obs(double x, double y, double yaw, double sigma, ObstacleClass cls = O
 
 Polygon2 Rect(double x0, double x1, double y0, double y1) { return {{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}}; }
 
+// The shipped scenario's staircase (three steps, first riser at x = 1.0), fully seen.
+Obstacle ThreeStepStairs() {
+  Obstacle stairs = Obs(1.6, 0.0, 0.0, 0.01, ObstacleClass::kStairs);
+  stairs.length = 1.2, stairs.width = 1.0, stairs.height = 0.18;
+  stairs.steps = {{0.3, 0.06}, {0.3, 0.06}, {0.6, 0.06}};
+  return stairs;
+}
+
 TEST(LocalMap, FusionShrinksUncertaintyByInverseVariance) {
   LocalMap map;
   MapObservation a;
@@ -139,9 +147,7 @@ TEST(LocalMap, APartialViewRefinesTheNearFaceOfAFullTrack) {
   LocalMap map;
   MapObservation a;
   a.visible_F = Rect(0.1, 4, -1.5, 1.5);
-  Obstacle stairs = Obs(1.6, 0.0, 0.0, 0.01, ObstacleClass::kStairs);
-  stairs.length = 1.2, stairs.width = 1.0, stairs.height = 0.18;
-  stairs.steps = {{0.3, 0.06}, {0.3, 0.06}, {0.6, 0.06}};
+  const Obstacle stairs = ThreeStepStairs();
   a.obstacles = {stairs};
   map.Update(a);
   // Near face at 1.02 (the track's at 1.00), sharper than the track: the track moves by the fused shift.
@@ -247,9 +253,7 @@ TEST(LocalMap, ViewsLyingOnASettledStaircaseAreItsPieces) {
   LocalMap map;
   MapObservation a;
   a.visible_F = Rect(0.1, 4, -1.5, 1.5);
-  Obstacle stairs = Obs(1.6, 0.0, 0.0, 0.01, ObstacleClass::kStairs);
-  stairs.length = 1.2, stairs.width = 1.0, stairs.height = 0.18;
-  stairs.steps = {{0.3, 0.06}, {0.3, 0.06}, {0.6, 0.06}};
+  const Obstacle stairs = ThreeStepStairs();
   a.obstacles = {stairs};
   for (int i = 0; i < map.options().settled_views; ++i) map.Update(a);
   Obstacle wall = Obs(1.3, 0.0, 0.0, 0.003);  // a fully seen go-around "box" on tread 2
