@@ -15,7 +15,6 @@ std::string GuidanceOptions::Validate() const {
   if (budget_nodes < 0) return "budget_nodes: must be >= 0";
   if (max_untrusted_steps < 1) return "max_untrusted_steps: must be >= 1";
   if (!(arrival_fraction > 0 && arrival_fraction <= 1)) return "arrival_fraction: must be in (0, 1]";
-  if (!(weak_confirmation_factor >= 1)) return "weak_confirmation_factor: must be >= 1";
   if (!(unmeasured_sigma > 0)) return "unmeasured_sigma: must be > 0";
   if (!(boundary_gain >= 0 && boundary_gain <= 1)) return "boundary_gain: must be in [0, 1]";
   if (!(boundary_max_offset >= 0 && boundary_max_yaw >= 0)) return "boundary_max_*: must be >= 0";
@@ -77,39 +76,31 @@ Polygon2 Guidance::VisibleFloor(const Frame& f) const {
   return pts.size() >= 3 ? ConvexHull(pts) : Polygon2{};
 }
 
-std::vector<Obstacle> Guidance::Plausible(const std::vector<Obstacle>& observed) const {
+MapObservation Guidance::Plausible(const std::vector<Obstacle>& observed) const {
   // The feet stand where they stand: an observation whose base covers a foot is wrong (typically an
-  // obstacle cut by the image's lower edge). One that is only partly in view adds nothing to a track
-  // the map already has; it would only spoil its size. Either kind, when it lies on a known track,
-  // still says the obstacle is there: the track is confirmed with a weak copy of itself, so that the
-  // map does not take it for gone.
+  // obstacle cut by the image's lower edge). Perception marks a height it could not measure with a large
+  // sigma: over a known track that is a poorer view of the same obstacle (near stairs, typically), not a
+  // new one. A partial view over a known box adds nothing the map has not: it would only spoil its size
+  // and faces. Over a staircase it shows the next riser, which the map takes from it. Any of these, when
+  // it lies on a known track, still says the obstacle is there: the track is confirmed, not measured.
   const Polygon2 feet[2] = {RectangleCorners({0, 0}, 0, robot_.foot.length, robot_.foot.width),
                             RectangleCorners(swing_F_.p(), swing_F_.yaw, robot_.foot.length, robot_.foot.width)};
-  std::vector<Obstacle> out;
-  std::vector<int> confirmed;
+  MapObservation m;
   for (const auto& o : observed) {
     const Polygon2 base = RectangleCorners(o.pose.p(), o.pose.yaw, o.length, o.width);
     const bool on_feet = ConvexDistance(base, feet[0]) == 0.0 || ConvexDistance(base, feet[1]) == 0.0;
     const Obstacle* track = nullptr;
     for (const auto& t : map_.obstacles())
       if (ConvexDistance(base, RectangleCorners(t.pose.p(), t.pose.yaw, t.length, t.width)) < 0.1) track = &t;
-    // Perception marks a height it could not measure with a large sigma: over a known track that is
-    // a poorer view of the same obstacle (near stairs, typically), not a new one.
     const bool vague = o.sigma_size >= options_.unmeasured_sigma;
-    if (!on_feet && ((o.fully_visible && !vague) || !track)) {
-      out.push_back(o);
-      continue;
-    }
-    if (track && std::find(confirmed.begin(), confirmed.end(), track->id) == confirmed.end()) {
-      Obstacle weak = *track;
-      weak.sigma_pos *= options_.weak_confirmation_factor;
-      weak.sigma_size *= options_.weak_confirmation_factor;
-      weak.sigma_yaw *= options_.weak_confirmation_factor;
-      out.push_back(weak);
-      confirmed.push_back(track->id);
+    const bool useful = !vague && (o.fully_visible || (track && track->cls == ObstacleClass::kStairs));
+    if (!on_feet && (!track || useful)) {
+      m.obstacles.push_back(o);
+    } else if (track && std::find(m.confirmed_ids.begin(), m.confirmed_ids.end(), track->id) == m.confirmed_ids.end()) {
+      m.confirmed_ids.push_back(track->id);
     }
   }
-  return out;
+  return m;
 }
 
 CycleTiming Guidance::OnFrame(const Frame& frame) {
@@ -123,8 +114,7 @@ CycleTiming Guidance::OnFrame(const Frame& frame) {
   last_height_ = frame.camera.intrinsics.height;
   if (!obs.flags.Trusted()) return timing;  // nothing from an untrusted frame enters the map
   free_region_F_ = obs.free_region;
-  MapObservation m;
-  m.obstacles = Plausible(obs.obstacles);
+  MapObservation m = Plausible(obs.obstacles);
   m.visible_F = VisibleFloor(frame);
   m.free_region_F = obs.free_region;
   for (const auto& e : obs.boundary_F) m.boundary_F.insert(m.boundary_F.end(), {e[0], e[1]});
@@ -225,6 +215,7 @@ StepCommand Guidance::NextStep(Foot stance, CycleTiming* timing) {
   req.waypoints = waypoints_F;
   req.obstacles = map_.obstacles();
   if (mission_.area.size() >= 3) req.area_F = ToFoot(mission_.area);
+  req.continuation = continuation_;
   PlannerOptions planner = options_.planner;
   if (options_.budget_nodes > 0) {
     req.deadline_ms = 0.0;
@@ -234,6 +225,9 @@ StepCommand Guidance::NextStep(Foot stance, CycleTiming* timing) {
   }
   plan_ = PlanSteps(req, robot_, planner);
   if (timing) timing->planning_ms = plan_.planning_ms;
+  continuation_.clear();
+  if (plan_.reaches_target)
+    for (size_t i = 1; i < plan_.steps.size(); ++i) continuation_.push_back(plan_.steps[i].primitive_index);
 
   using S = PlanResult::Status;
   if (plan_.steps.empty()) {

@@ -36,7 +36,6 @@ struct GuidanceOptions {
   double boundary_gate = 0.03;
   double boundary_gate_per_m = 0.03;
   double max_view_range = 5.0;      // m, the floor seen beyond this is not "seen empty" (map removal)
-  double weak_confirmation_factor = 10.0;  // sigma scale of a track's copy that only confirms it is there
   double unmeasured_sigma = 0.25;   // m, an observation's sigma_size from which its size counts as not measured
   double arrival_fraction = 0.5;    // aim within this share of the goal tolerance: dead reckoning drifts
   std::string Validate() const;
@@ -68,7 +67,7 @@ class Guidance final : public StepSource {
 
  private:
   void CorrectFromBoundary(const Observation& obs);
-  std::vector<Obstacle> Plausible(const std::vector<Obstacle>& observed) const;
+  MapObservation Plausible(const std::vector<Obstacle>& observed) const;
   Polygon2 ToFoot(const Polygon2& poly_W) const;
   Polygon2 VisibleFloor(const Frame& frame) const;
 
@@ -87,6 +86,7 @@ class Guidance final : public StepSource {
   int last_height_ = 0;            // focal length of the latest frame (px), for the gaze's field of view
   size_t next_waypoint_ = 0;
   PlanResult plan_;
+  std::vector<int> continuation_;  // plan_ after its first step (primitive indices), for the next call
   StepCommand last_command_;
   Gaze gaze_;
   double walked_since_correction_ = 0.0;  // m, odometry since the last boundary correction

@@ -57,9 +57,20 @@ bool LocalMap::FuseNearFace(const Obstacle& a, Obstacle* track) const {
   int k = 0;
   for (int i = 1; i < 4; ++i)
     if (normals[i].dot(to_robot) - half_t[i] > normals[k].dot(to_robot) - half_t[k]) k = i;
-  if (normals[k].dot(to_robot) <= half_t[k]) return false;  // the robot stands on it (a staircase)
+  double face = half_t[k];  // the track's face seen: its offset from the centre along normals[k]
+  const Eigen::Vector2d r = t.pose.Inverse().Apply(Eigen::Vector2d::Zero());  // the robot, track frame
+  if (t.cls == ObstacleClass::kStairs && std::abs(r.y()) < 0.5 * t.width && r.x() < 0.5 * t.length) {
+    // In front of a staircase or on it: the view's near face is the next riser ahead.
+    double x = -0.5 * t.length;
+    size_t i = 0;
+    while (i < t.steps.size() && x <= r.x()) x += t.steps[i++].depth;
+    if (x <= r.x() || x >= 0.5 * t.length) return false;  // on the top landing
+    k = 1, face = -x;
+  } else if (normals[k].dot(to_robot) <= half_t[k]) {
+    return false;  // the robot stands on it
+  }
   const Eigen::Vector2d& n = normals[k];
-  const double delta = (n.dot(a.pose.p()) + half_a[k]) - (n.dot(t.pose.p()) + half_t[k]);
+  const double delta = (n.dot(a.pose.p()) + half_a[k]) - (n.dot(t.pose.p()) + face);
   const double gate = options_.face_gate + options_.gate_sigmas * std::hypot(t.sigma_pos, a.sigma_pos);
   const double dyaw = WrapAngle(a.pose.yaw - t.pose.yaw);
   const bool yaw_agrees =
@@ -129,6 +140,9 @@ MapUpdateStats LocalMap::Update(const MapObservation& obs) {
 
   MapUpdateStats stats;
   std::vector<bool> matched(obstacles_.size(), false);
+  for (size_t i = 0; i < obstacles_.size(); ++i)
+    if (std::find(obs.confirmed_ids.begin(), obs.confirmed_ids.end(), obstacles_[i].id) != obs.confirmed_ids.end())
+      matched[i] = true, state_[i].misses = 0, ++stats.confirmed;
   for (const Obstacle& o : obs.obstacles) {
     // Nearest compatible, still unmatched track inside the gate.
     int best = -1;
@@ -142,8 +156,9 @@ MapUpdateStats LocalMap::Update(const MapObservation& obs) {
       // staircase, a box cut by the image's edge), whatever class the cut outline suggests.
       // Likewise any other class's view lying wholly on a settled staircase: its treads and risers seen
       // close up or from the side read as boxes and walls, never as the staircase they are.
-      const bool on_stairs = t.cls == ObstacleClass::kStairs && o.cls != ObstacleClass::kStairs &&
-                             state_[i].full_views >= options_.settled_views &&
+      // A smaller staircase lying on it is a close-up of some of its steps.
+      const bool on_stairs = t.cls == ObstacleClass::kStairs && state_[i].full_views >= options_.settled_views &&
+                             (o.cls != ObstacleClass::kStairs || o.length * o.width < t.length * t.width) &&
                              std::all_of(of.begin(), of.end(), [&](const Eigen::Vector2d& c) {
                                return NearPolygon(tf, c, options_.match_distance);
                              });
@@ -279,8 +294,12 @@ MapUpdateStats LocalMap::Update(const MapObservation& obs) {
       const bool seen_free = std::all_of(fp.begin(), fp.end(), [&](const Eigen::Vector2d& c) {
         return InsideWithMargin(obs.free_region_F, c, options_.view_margin);
       });
+      // A settled staircase goes only when seen as floor: close up, its steps fill the image and are
+      // often not recognised as the staircase they are.
+      const bool settled_stairs =
+          obstacles_[i].cls == ObstacleClass::kStairs && state_[i].full_views >= options_.settled_views;
       if (in_view && seen_free) state_[i].misses = std::max(state_[i].misses + 1, options_.misses_to_remove);
-      else if (in_view) ++state_[i].misses;
+      else if (in_view && !settled_stairs) ++state_[i].misses;
       if (state_[i].misses >= options_.misses_to_remove) {
         ++stats.removed;
         stats.removed_ids.push_back(obstacles_[i].id);

@@ -54,6 +54,9 @@ struct MapObservation {
   Polygon2 visible_F;               // the camera's field of view on the floor (where obstacles would be seen)
   Polygon2 free_region_F;           // obstacle-free floor seen (may be empty)
   Polygon2 boundary_F;              // walking area boundary seen (empty: keep the previous one)
+  // Tracks seen where they are but not measured (a view over them too poor to fuse): they count as
+  // matched, so they are not taken for gone, and nothing of them changes.
+  std::vector<int> confirmed_ids;
 };
 
 struct MapUpdateStats {

@@ -1287,6 +1287,31 @@ PlanResult PlanGoal(Problem& pb, const PlanRequest& req, Deadline& dl) {
   bool best_reaches = false, aborted = false;
   std::vector<PlannedStep> best_steps, partial_steps;
   double partial_cost = 0.0;
+  if (!req.continuation.empty()) {
+    // The previous plan from here: a budget that ran out before the search found a way again (a climb's
+    // footholds fit in cm) must not turn a plan into a shuffle.
+    std::vector<GoalNode> chain{root_node};
+    for (const int prim : req.continuation) {
+      const GoalNode& par = chain.back();
+      const std::vector<int>& next = pb.graph.Successors(par.s.last_length);
+      if (par.s.target >= n_targets || std::find(next.begin(), next.end(), prim) == next.end()) break;
+      const Primitive& p = r.primitives[static_cast<size_t>(prim)];
+      const Pose2 t = ex.Target(par.s, p);
+      const Expander::Edge e = ex.Apply(par.s, prim, &t);
+      if (!e.ok) break;
+      GoalNode node{Child(par.s, prim, t, pb, tol), static_cast<int>(chain.size() - 1), prim,
+                    par.g + p.cost + BorderPenalty(t.p(), req.area_F, o), 0.0};
+      node.s.stance = e.child.stance;
+      node.apex = e.apex_z;
+      exact(node, &par);
+      chain.push_back(node);
+    }
+    if (chain.size() > 1 && chain.back().s.target >= n_targets) {
+      best_cost = chain.back().g;
+      best_steps = PathTo(chain, static_cast<int>(chain.size() - 1), r);
+      best_reaches = true;
+    }
+  }
   for (double w : o.heuristic_weights) {
     pending.clear(), expanded.clear(), exact_nodes.clear(), closed.Clear(), heap.clear();
     OpenList open{heap};
@@ -1572,6 +1597,10 @@ std::string ValidateRequest(const PlanRequest& req, const RobotModel& robot) {
   if (!(req.goal_tolerance > 0) || !std::isfinite(req.goal_tolerance)) return "request: goal_tolerance must be > 0";
   for (size_t i = 0; i < req.waypoints.size(); ++i)
     if (!req.waypoints[i].allFinite()) return "request: waypoint " + std::to_string(i) + " is not finite";
+  for (size_t i = 0; i < req.continuation.size(); ++i)
+    if (req.continuation[i] < 0 || static_cast<size_t>(req.continuation[i]) >= robot.primitives.size())
+      return "request: continuation " + std::to_string(i) + " is no primitive index (0 to " +
+             std::to_string(robot.primitives.size()) + ")";
   for (size_t i = 0; i < req.obstacles.size(); ++i) {
     const Obstacle& o = req.obstacles[i];
     const std::string where = "request: obstacle " + std::to_string(i) + " (id " + std::to_string(o.id) + "): ";

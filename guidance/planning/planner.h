@@ -56,6 +56,10 @@ struct PlanRequest {
   std::vector<Obstacle> obstacles;       // the map, S_F
   Polygon2 area_F;                       // walking area, S_F; empty = unknown (no area check)
   double deadline_ms = 0.0;              // wall time for this call; <= 0: none
+  // Goal search: the previous call's plan after its executed first step, as indices into the robot's
+  // primitives. Checked again from this stance; if every step passes and it still reaches the target, it
+  // is the incumbent: the search must beat it, and a deadline returns it rather than a partial sequence.
+  std::vector<int> continuation;
 };
 
 struct PlannedStep {

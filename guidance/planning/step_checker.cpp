@@ -204,15 +204,18 @@ StepChecker::StepChecker(const std::vector<Obstacle>& obstacles, const Polygon2&
                          const CheckOptions& options, const Eigen::Vector2d& viewpoint_F)
     : robot_(robot), options_(options), area_F_(area_F) {
   const SecurityMargins& mg = robot.margins;
-  std::vector<CollisionBox> boxes;
+  std::vector<CollisionBox> boxes, raw_boxes;
   for (const Obstacle& o : obstacles) {
-    // 1-sigma uncertainty of an edge: the base position, half the size, and the yaw over the half diagonal.
-    const double half_diag = 0.5 * std::hypot(o.length, o.width);
-    const double sigma_edge = std::sqrt(o.sigma_pos * o.sigma_pos + 0.25 * o.sigma_size * o.sigma_size +
-                                        (half_diag * o.sigma_yaw) * (half_diag * o.sigma_yaw));
-    const double grow = options.k_sigma * sigma_edge;
-    const Eigen::Vector2d v = o.pose.Inverse().Apply(viewpoint_F);  // viewpoint in the obstacle frame
+    // 1-sigma uncertainty of a face along its normal: the base position, half the size, and the yaw
+    // times the farthest point of the face from the centre (half the width for the faces across x, half
+    // the length for those along it).
     const double hl = 0.5 * o.length, hw = 0.5 * o.width;
+    auto face_grow = [&](double lever) {
+      return options.k_sigma * std::sqrt(o.sigma_pos * o.sigma_pos + 0.25 * o.sigma_size * o.sigma_size +
+                                         (lever * o.sigma_yaw) * (lever * o.sigma_yaw));
+    };
+    const double grow_x = face_grow(hw), grow_y = face_grow(hl);
+    const Eigen::Vector2d v = o.pose.Inverse().Apply(viewpoint_F);  // viewpoint in the obstacle frame
     auto add = [&](int part, double xmin, double xmax, double ymin, double ymax, double z_top, double z_top_enl) {
       Solid s;
       s.id = o.id;
@@ -220,16 +223,19 @@ StepChecker::StepChecker(const std::vector<Obstacle>& obstacles, const Polygon2&
       s.cls = o.cls;
       s.frame = o.pose;
       s.xmin = xmin, s.xmax = xmax, s.ymin = ymin, s.ymax = ymax;
-      // Seed 001 Fig. 3: eps1 on the faces the robot approaches (those it sees), eps2 behind.
-      s.exmin = xmin - ((v.x() < xmin ? mg.eps1 : mg.eps2) + grow);
-      s.exmax = xmax + ((v.x() > xmax ? mg.eps1 : mg.eps2) + grow);
-      s.eymin = ymin - ((v.y() < ymin ? mg.eps1 : mg.eps2) + grow);
-      s.eymax = ymax + ((v.y() > ymax ? mg.eps1 : mg.eps2) + grow);
+      // Seed 001 Fig. 3: eps1 on the faces the robot approaches (those it sees), eps2 behind. A riser is
+      // stepped up to, not avoided: it keeps the tread's own margin from a foot (the stance check below
+      // keeps the same from the tread's front edge), its uncertainty still grows it.
+      const double near_x = o.cls == ObstacleClass::kStairs ? options.support_margin : (v.x() < xmin ? mg.eps1 : mg.eps2);
+      s.exmin = xmin - (near_x + grow_x);
+      s.exmax = xmax + ((v.x() > xmax ? mg.eps1 : mg.eps2) + grow_x);
+      s.eymin = ymin - ((v.y() < ymin ? mg.eps1 : mg.eps2) + grow_y);
+      s.eymax = ymax + ((v.y() > ymax ? mg.eps1 : mg.eps2) + grow_y);
       s.z_base = o.z;
       s.z_top = z_top;
       s.z_top_enlarged = z_top_enl;
       s.length_along = std::min(o.length, o.width);
-      s.grow = grow;
+      s.grow_x = grow_x, s.grow_y = grow_y;
       s.enlarged = ExtentCorners(o.pose, s.exmin, s.exmax, s.eymin, s.eymax);
       s.ax0 = s.ay0 = std::numeric_limits<double>::infinity();
       s.ax1 = s.ay1 = -s.ax0;
@@ -245,8 +251,14 @@ StepChecker::StepChecker(const std::vector<Obstacle>& obstacles, const Polygon2&
       b.half_width = 0.5 * (s.eymax - s.eymin);
       b.z_min = o.z - 0.05;  // reaches below the floor so that nothing slips under it
       b.z_max = z_top_enl;
+      CollisionBox raw = b;
+      const Eigen::Vector2d rc = o.pose.Apply({0.5 * (xmin + xmax), 0.5 * (ymin + ymax)});
+      raw.x = rc.x(), raw.y = rc.y();
+      raw.half_length = 0.5 * (xmax - xmin), raw.half_width = 0.5 * (ymax - ymin);
+      raw.z_max = z_top;
       solids_.push_back(std::move(s));
       boxes.push_back(b);
+      raw_boxes.push_back(raw);
     };
     if (o.cls == ObstacleClass::kStairs) {
       // Staircase: block i spans from the start of tread i to the staircase's end (x climbing).
@@ -267,6 +279,7 @@ StepChecker::StepChecker(const std::vector<Obstacle>& obstacles, const Polygon2&
     }
   }
   world_ = std::make_unique<CollisionWorld>(boxes, options.bullet_margin, options.prefilter_slack);
+  raw_world_ = std::make_unique<CollisionWorld>(raw_boxes, options.bullet_margin, options.prefilter_slack);
 }
 
 Foothold StepChecker::SurfaceAt(const Pose2& pose) const {
@@ -320,12 +333,12 @@ StanceResult StepChecker::CheckStance(const Pose2& pose) const {
   }
   if (support != nullptr) {
     // Fully on this tread: inside the block shrunk by the support margin (never straddling a riser).
-    const double m = options_.support_margin + support->grow;
+    const double mx = options_.support_margin + support->grow_x, my = options_.support_margin + support->grow_y;
     const Pose2 inv = support->frame.Inverse();
     for (size_t i = 0; i < foot.n; ++i) {
       const Eigen::Vector2d q = inv.Apply(foot.v[i]);
-      if (q.x() < support->xmin + m || q.x() > support->xmax - m || q.y() < support->ymin + m ||
-          q.y() > support->ymax - m) {
+      if (q.x() < support->xmin + mx || q.x() > support->xmax - mx || q.y() < support->ymin + my ||
+          q.y() > support->ymax - my) {
         r.refusal = {RefusalKind::kStance, support->id, "",
                      "foot straddles the edge of step " + std::to_string(support->part + 1) + " of staircase " +
                          std::to_string(support->id)};
@@ -399,6 +412,11 @@ SwingResult StepChecker::CheckSwing(const Foothold& from, const Foothold& to, do
     r.ok = true;
     return r;
   }
+  // A foot already within an obstacle's margin (the map moved after it was set down) may lift out of
+  // it: its lift is checked against the raw solids, the rest of the swing with the margins as ever.
+  bool start_in_margin = false;
+  const SmallPoly start = RectCS(from.pose.p(), ca, sa, robot_.foot.length, robot_.foot.width);
+  for (const Solid& s : solids_) start_in_margin = start_in_margin || (s.z_top > from.z + options_.limit_tolerance && Touches(start, s));
   const std::vector<SweepPose> profile = SwingProfile(from, to, r.apex_z, robot_.margins);
   const double skin = options_.sweep_skin;
   for (size_t i = 0; i + 1 < profile.size(); ++i) {
@@ -411,7 +429,8 @@ SwingResult StepChecker::CheckSwing(const Foothold& from, const Foothold& to, do
       SweepPose p0 = lerp(static_cast<double>(k) / pieces), p1 = lerp(static_cast<double>(k + 1) / pieces);
       const double mid_yaw = 0.5 * (p0.yaw + p1.yaw);
       p0.yaw = p1.yaw = mid_yaw;
-      const SweepHit hit = world_->SweepSegment(p0, p1, 0.5 * robot_.foot.length + grow,
+      const CollisionWorld& world = i == 0 && start_in_margin ? *raw_world_ : *world_;
+      const SweepHit hit = world.SweepSegment(p0, p1, 0.5 * robot_.foot.length + grow,
                                                 0.5 * robot_.foot.width + grow, robot_.foot.height);
       if (hit.hit) {
         r.refusal = {RefusalKind::kSwing, hit.id, "",

@@ -73,7 +73,8 @@ class StepChecker {
   // A stance foot at pose: fully on one surface (floor or one tread), not on an enlarged obstacle, inside
   // the area.
   StanceResult CheckStance(const Pose2& pose) const;
-  // The swing from `from` to `to` with clearance c: step-over and rise limits, then the Bullet sweep.
+  // The swing from `from` to `to` with clearance c: step-over and rise limits, then the Bullet sweep (its
+  // lift against the raw solids when `from` already lies within a margin).
   SwingResult CheckSwing(const Foothold& from, const Foothold& to, double clearance) const;
   // The surface under a point without margins (for the current feet, which stand wherever they stand).
   Foothold SurfaceAt(const Pose2& pose) const;
@@ -95,7 +96,7 @@ class StepChecker {
     double z_base = 0, z_top = 0;                    // raw
     double z_top_enlarged = 0;                       // for the swing's apex (boxes only)
     double length_along = 0;                         // the obstacle's own length (step-over limit)
-    double grow = 0;                                 // k sigma of an edge (m)
+    double grow_x = 0, grow_y = 0;                   // k sigma of the faces across x, along x (m)
     Polygon2 enlarged;                               // enlarged footprint corners in S_F
     double ax0 = 0, ax1 = 0, ay0 = 0, ay1 = 0;       // axis-aligned bounds of `enlarged` in S_F
   };
@@ -108,6 +109,7 @@ class StepChecker {
   std::vector<Solid> solids_;
   double floor_z_ = 0.0;
   std::unique_ptr<CollisionWorld> world_;
+  std::unique_ptr<CollisionWorld> raw_world_;  // the solids without margins (a lift out of a margin)
 };
 
 // Convex polygons overlap (separating axis theorem; touching counts as overlap).

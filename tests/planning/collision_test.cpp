@@ -39,10 +39,16 @@ TEST(StepChecker, StanceOnFloorTreadsAndEdges) {
   StanceResult r = c.CheckStance({1.0 - 0.11 - 0.03, 0.0, 0.0});
   EXPECT_TRUE(r.ok);
   EXPECT_DOUBLE_EQ(r.foothold.z, 0.0);
-  // Toe within eps1 of the first riser: refused, naming the staircase.
-  r = c.CheckStance({1.0 - 0.11 - 0.01, 0.0, 0.0});
+  // A riser is stepped up to: the toe may come as near as the tread's own margin (support_margin
+  // 0.01), not eps1. Within it: refused, naming the staircase.
+  r = c.CheckStance({1.0 - 0.11 - 0.015, 0.0, 0.0});
+  EXPECT_TRUE(r.ok) << r.refusal.detail;
+  r = c.CheckStance({1.0 - 0.11 - 0.005, 0.0, 0.0});
   EXPECT_FALSE(r.ok);
   EXPECT_EQ(r.refusal.obstacle_id, 5);
+  // Its side is walked past like any obstacle's: eps1 (0.02) from it.
+  EXPECT_FALSE(c.CheckStance({1.2, 0.5 + 0.06 + 0.015, 0.0}).ok);
+  EXPECT_TRUE(c.CheckStance({1.2, 0.5 + 0.06 + 0.025, 0.0}).ok);
   // Centred on tread 1: on it, at its height.
   r = c.CheckStance({1.0 + 0.145, 0.2, 0.0});
   ASSERT_TRUE(r.ok) << r.refusal.detail;
@@ -86,6 +92,24 @@ TEST(StepChecker, SwingOverBarrierNeedsClearanceAndRoom) {
   EXPECT_EQ(r.refusal.kind, RefusalKind::kSwing);
   // Beside the box: free.
   EXPECT_TRUE(box.CheckSwing({{-0.2, 0.6, 0.0}, 0.0, -1}, {{0.58, 0.6, 0.3}, 0.0, -1}, 0.05).ok);
+}
+
+// A foot that stands within a box's margin (eps1 = 0.02; the map moved the box after the foot was set
+// down) may lift out of it: away from the box the swing passes, its lift checked against the raw box.
+// Toward the box or landing in the margin it is refused as ever.
+TEST(StepChecker, AFootWithinAMarginMayLiftOutOfIt) {
+  const RobotModel j = Johnnie();
+  const StepChecker c({Box(3, ObstacleClass::kGoAround, 1.0, 0.0, 0.0, 0.4, 0.5, 0.45)}, {}, j, {});
+  const double side = 0.25 + 0.06;  // the foot's side on the box's side face
+  const Foothold in_margin{{1.0, side + 0.01, 0.0}, 0.0, -1};
+  ASSERT_FALSE(c.CheckStance(in_margin.pose).ok);  // it could not be planned there
+  const SwingResult out = c.CheckSwing(in_margin, {{1.3, side + 0.15, 0.0}, 0.0, -1}, 0.05);
+  EXPECT_TRUE(out.ok) << out.refusal.detail;
+  // Along the box, landing still in its margin: the set-down hits the enlarged box.
+  EXPECT_FALSE(c.CheckSwing(in_margin, {{1.15, side + 0.01, 0.0}, 0.0, -1}, 0.05).ok);
+  // Standing 2 mm from the box and turning toward it: the lift itself hits the raw box.
+  const Foothold close{{1.0, side + 0.002, 0.0}, 0.0, -1};
+  EXPECT_FALSE(c.CheckSwing(close, {{1.25, side + 0.15, -0.5}, 0.0, -1}, 0.05).ok);
 }
 
 TEST(StepChecker, UncertaintyEnlargesObstacles) {

@@ -28,6 +28,14 @@ Obstacle ThreeStepStairs() {
   return stairs;
 }
 
+// The map after `o` was seen whole settled_views times in the region `visible`.
+void Settle(LocalMap& map, const Obstacle& o, const Polygon2& visible) {
+  MapObservation a;
+  a.visible_F = visible;
+  a.obstacles = {o};
+  for (int i = 0; i < map.options().settled_views; ++i) map.Update(a);
+}
+
 TEST(LocalMap, FusionShrinksUncertaintyByInverseVariance) {
   LocalMap map;
   MapObservation a;
@@ -277,6 +285,77 @@ TEST(LocalMap, ViewsLyingOnASettledStaircaseAreItsPieces) {
   gone.visible_F = Rect(0.5, 3, -1, 1);
   gone.free_region_F = Rect(0.5, 3, -1, 1);
   EXPECT_EQ(map.Update(gone).removed, 1);
+}
+
+// Close up, a settled staircase is seen in pieces or not at all: in view and unmatched it stays (a
+// misread close view must not remove the stairs the robot is about to climb). A smaller staircase lying
+// on it (one step read as a staircase of its own) is a piece of it, not a second track.
+TEST(LocalMap, ASettledStaircaseGoesOnlyWhenSeenAsFloor) {
+  LocalMap map;
+  const Polygon2 visible = Rect(0.1, 4, -1.5, 1.5);
+  Settle(map, ThreeStepStairs(), visible);
+  Obstacle step = ThreeStepStairs();
+  step.pose.x = 1.15, step.length = 0.3, step.height = 0.06, step.steps = {{0.3, 0.06}};
+  MapObservation close;
+  close.visible_F = visible;
+  close.obstacles = {step};
+  for (int i = 0; i < 3 * map.options().misses_to_remove; ++i) {
+    ASSERT_EQ(map.Update(close).added, 0) << i;
+    close.obstacles.clear();
+  }
+  ASSERT_EQ(map.obstacles().size(), 1u);
+  EXPECT_EQ(map.obstacles()[0].cls, ObstacleClass::kStairs);
+  EXPECT_NEAR(map.obstacles()[0].length, 1.2, 1e-12);
+  MapObservation gone;
+  gone.visible_F = visible;
+  gone.free_region_F = Rect(0.5, 3, -1, 1);
+  EXPECT_EQ(map.Update(gone).removed, 1);
+}
+
+// A track seen but not measured (confirmed_ids): kept, and nothing of it changes, its uncertainty least
+// of all (copies of a track fused into it had made it look ever surer while the robot stood).
+TEST(LocalMap, ConfirmedTracksStayAsTheyAre) {
+  LocalMap map;
+  MapObservation a;
+  a.visible_F = Rect(0.5, 4, -1.5, 1.5);
+  a.obstacles = {Obs(2.0, 0.1, 0.0, 0.02)};
+  map.Update(a);
+  const Obstacle before = map.obstacles()[0];
+  MapObservation seen;
+  seen.visible_F = a.visible_F;
+  seen.confirmed_ids = {before.id, 77};  // an id the map does not have is ignored
+  for (int i = 0; i < 3 * map.options().misses_to_remove; ++i) EXPECT_EQ(map.Update(seen).removed, 0);
+  ASSERT_EQ(map.obstacles().size(), 1u);
+  EXPECT_EQ(map.obstacles()[0].sigma_pos, before.sigma_pos);
+  EXPECT_EQ(map.obstacles()[0].pose.x, before.pose.x);
+  seen.confirmed_ids.clear();
+  int removed = 0;
+  for (int i = 0; i < map.options().misses_to_remove; ++i) removed += map.Update(seen).removed;
+  EXPECT_EQ(removed, 1);
+}
+
+// Standing on tread 1, a close partial view shows the next riser (the near face of what it sees): it
+// refines the staircase there, as a partial view in front of it refines the first riser.
+TEST(LocalMap, OnAStaircaseACloseViewRefinesTheNextRiser) {
+  LocalMap map;
+  Obstacle stairs = ThreeStepStairs();
+  stairs.pose.x = 1.6 - 1.15;  // the robot (the origin) on tread 1: risers at -0.15, 0.15, 0.45
+  const Polygon2 visible = Rect(-1, 3, -1.5, 1.5);
+  Settle(map, stairs, visible);
+  const Obstacle before = map.obstacles()[0];
+  Obstacle piece = Obs(0.15 + 0.012 + 0.15, 0.0, 0.0, 0.002);  // tread 2 seen as a wall, 12 mm farther
+  piece.length = 0.3, piece.width = 1.0, piece.height = 0.9, piece.fully_visible = false;
+  MapObservation close;
+  close.visible_F = visible;
+  close.obstacles = {piece};
+  map.Update(close);
+  ASSERT_EQ(map.obstacles().size(), 1u);
+  const Obstacle& t = map.obstacles()[0];
+  const double w_t = 1 / (before.sigma_pos * before.sigma_pos), w_a = 1 / (0.002 * 0.002);
+  EXPECT_NEAR(t.pose.x - before.pose.x, 0.012 * w_a / (w_t + w_a), 1e-9);
+  EXPECT_LT(t.sigma_pos, before.sigma_pos);
+  EXPECT_EQ(t.length, before.length);
+  EXPECT_EQ(t.cls, ObstacleClass::kStairs);
 }
 
 TEST(LocalMap, MoveToNextFootAndBackIsExact) {

@@ -256,6 +256,51 @@ TEST(Planner, JohnnieClimbsThreeStepStaircaseClosedLoop) {
   EXPECT_TRUE(on_tread[2]);
 }
 
+// The previous plan, continued after its first step, is the incumbent: with the budget spent at once
+// the call returns it whole (it still reaches the goal), not a partial sequence; if the map now puts an
+// obstacle in its way it is dropped.
+TEST(Planner, TheContinuedPlanIsTheIncumbent) {
+  Walker w{Johnnie()};
+  w.world = {Box(4, ObstacleClass::kGoAround, 1.5, 0.1, 0.0, 0.4, 0.5, 0.45)};
+  w.goal_W = Eigen::Vector2d(3.0, 0.1);
+  w.Init();
+  ASSERT_TRUE(w.Step());
+  const PlanResult first = w.results.back();
+  ASSERT_EQ(first.status, PlanResult::Status::kFound);
+  ASSERT_TRUE(first.reaches_target);
+  const Pose2 X_old_new = first.steps[0].pose;  // the new stance frame in the old one (executed exactly)
+  std::vector<int> rest;
+  for (size_t i = 1; i < first.steps.size(); ++i) rest.push_back(first.steps[i].primitive_index);
+  PlanRequest req = w.Request();
+  PlannerOptions o = w.options;
+  o.max_nodes = 1;
+  EXPECT_FALSE(PlanSteps(req, w.robot, o).reaches_target);
+  req.continuation = rest;
+  const PlanResult kept = PlanSteps(req, w.robot, o);
+  EXPECT_EQ(kept.status, PlanResult::Status::kDeadline);
+  EXPECT_TRUE(kept.reaches_target);
+  ASSERT_EQ(kept.steps.size(), rest.size());
+  for (size_t i = 0; i < rest.size(); ++i) {
+    EXPECT_EQ(kept.steps[i].primitive_index, rest[i]);
+    EXPECT_LT((kept.steps[i].pose.p() - X_old_new.Inverse().Compose(first.steps[i + 1].pose).p()).norm(), 1e-9);
+  }
+  // With time the search still proves the optimum: the same cost as without the continuation.
+  const PlanResult full = PlanSteps(req, w.robot, w.options);
+  EXPECT_EQ(full.status, PlanResult::Status::kFound);
+  PlanRequest fresh = req;
+  fresh.continuation.clear();
+  EXPECT_NEAR(full.cost, PlanSteps(fresh, w.robot, w.options).cost, 1e-9);
+  // A box dropped onto its third foothold: the continuation no longer checks and is not returned.
+  req.obstacles.push_back(Box(9, ObstacleClass::kGoAround, 0, 0, 0.0, 0.3, 0.3, 0.3));
+  req.obstacles.back().pose = X_old_new.Inverse().Compose(first.steps[3].pose);
+  EXPECT_FALSE(PlanSteps(req, w.robot, o).reaches_target);
+  // A continuation naming no primitive is invalid input.
+  req.continuation = {static_cast<int>(w.robot.primitives.size())};
+  const PlanResult bad = PlanSteps(req, w.robot, o);
+  EXPECT_EQ(bad.status, PlanResult::Status::kInvalidInput);
+  EXPECT_NE(bad.message.find("continuation 0"), std::string::npos) << bad.message;
+}
+
 TEST(Planner, InvalidInputIsAValue) {
   const RobotModel bart = Bart();
   PlanRequest req;
