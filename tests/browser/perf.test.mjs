@@ -11,7 +11,7 @@ const cfg = config();
 const OPTIONS = {
   obstacles: 20,
   minFps: 30,
-  mapWaitMs: 30000,  // ms of walking along the rows before measuring, or until all are mapped
+  mapWaitMs: 60000,  // ms at most of walking along the rows until all are mapped (about 16 s)
   fpsWindowMs: 5000,
   steps: Number(process.env.WALKGUIDE_PERF_STEPS || 600),
   warmupSteps: 40,
@@ -26,6 +26,9 @@ const report = {};
 
 // Two goals the robot walks between, along the middle of the empty floor.
 const GOALS = [[6.0, 0.0], [0.5, 0.0]];
+// The frame-rate run's goal: over a metre beyond the last box, so that the pan toward it stays near 0
+// while the robot passes the rows (a goal beside the last boxes swings the gaze away from one side).
+const FPS_GOAL = [7.0, 0.0];
 
 const EMPTY = () => path.join(cfg.repo, 'sim/scenarios/empty-floor.json');
 
@@ -57,18 +60,27 @@ async function heap() {
   return u.usedSize;
 }
 
+// `covered`: true obstacles with a map obstacle's centre within 0.3 m of theirs (the boxes are 0.25 m, a
+// row's 0.5 m apart). The map's count alone runs ahead of it: a box's first views can leave a second track.
 const pageState = () => page.evaluate(() => {
   const w = window.__walkguide;
-  return { step: w.state.step, mode: w.state.mode, map: w.state.map.obstacles.length, truth: w.state.truth ? w.state.truth.obstacles.length : 0, goal: w.state.goal };
+  const map = w.state.map.obstacles;
+  const truth = w.state.truth ? w.state.truth.obstacles : [];
+  const unmapped = truth.filter((t) => !map.some((o) => Math.hypot(o.x - t.x, o.y - t.y) <= 0.3)).map((t) => t.id);
+  return { step: w.state.step, mode: w.state.mode, map: map.length, truth: truth.length, covered: truth.length - unmapped.length, unmapped, goal: w.state.goal };
 });
 
-// Two rows of small boxes along the sides of the walking path: `near` where the cameras see them (for a
-// map to draw), else out of the blind walker's way (y beyond 1.2 m).
-async function addObstacles({ near = false } = {}) {
+// Two rows of small boxes along the sides of the walking path. `seen`: one row a side at 0.7 m, within
+// the gaze's path width (0.8 m), so that the head looks down at each box as it comes near and the map
+// keeps it; the sides staggered, x 1.0 to 5.75 m. A second row farther out is then seen only cut by the
+// image's side edge (rejected), and a row seen only far ahead with the head up leaves the view through
+// its side while its footprint is still in view, where the map drops some boxes as unseen.
+// Else out of the blind walker's way (y beyond 1.2 m).
+async function addObstacles({ seen = false } = {}) {
   for (let i = 0; i < OPTIONS.obstacles; i += 1) {
     const side = i % 2 ? 1 : -1;
     const k = Math.floor(i / 2);
-    const at = near ? { x: 1.2 + 0.5 * k, y: side * (0.7 + 0.25 * (k % 2)) } : { x: 0.6 + 0.65 * k, y: side * (1.2 + 0.25 * (k % 3)) };
+    const at = seen ? { x: 1.0 + 0.5 * k + (side > 0 ? 0.25 : 0), y: side * 0.7 } : { x: 0.6 + 0.65 * k, y: side * (1.2 + 0.25 * (k % 3)) };
     const body = { id: `perf-${i}`, kind: 'box', ...at, yaw_deg: 15 * k, length: 0.25, width: 0.25, height: 0.2, gray: 70 };
     const r = await api(daemon.base, 'POST', 'obstacles', body);
     // 409: still there (a reset queued before it has not been applied yet).
@@ -79,16 +91,17 @@ async function addObstacles({ near = false } = {}) {
 test(`>= ${OPTIONS.minFps} fps with ${OPTIONS.obstacles} obstacles in the sim and those perception mapped`, async () => {
   // Real time and the real guidance: the robot walks between the rows and its perception maps them.
   await attach({ speed: 1, scenario: EMPTY(), log: 'guidanced-perf-fps.log' });
-  await addObstacles({ near: true });
-  await api(daemon.base, 'POST', 'goal', { x: GOALS[0][0], y: GOALS[0][1] });
+  await addObstacles({ seen: true });
+  await api(daemon.base, 'POST', 'goal', { x: FPS_GOAL[0], y: FPS_GOAL[1] });
   await api(daemon.base, 'POST', 'start');
   await page.waitForFunction((n) => window.__walkguide.state.truth.obstacles.length >= n, OPTIONS.obstacles, { timeout: 10000 });
   const t0 = Date.now();
   let s = await pageState();
-  while (s.map < OPTIONS.obstacles && Date.now() - t0 < OPTIONS.mapWaitMs) {
+  while (s.covered < OPTIONS.obstacles && Date.now() - t0 < OPTIONS.mapWaitMs) {
     await sleep(500);
     s = await pageState();
   }
+  const mappedS = (Date.now() - t0) / 1000;
   const fps = await page.evaluate(async (ms) => {
     const f0 = window.__walkguide.frames;
     const t = performance.now();
@@ -96,9 +109,12 @@ test(`>= ${OPTIONS.minFps} fps with ${OPTIONS.obstacles} obstacles in the sim an
     return ((window.__walkguide.frames - f0) * 1000) / (performance.now() - t);
   }, OPTIONS.fpsWindowMs);
   const after = await pageState();
-  report.fps = { fps: +fps.toFixed(1), mapObstacles: after.map, truthObstacles: after.truth, windowMs: OPTIONS.fpsWindowMs };
-  console.log(`fps ${fps.toFixed(1)} with ${after.map} obstacles in the map, ${after.truth} in the truth ghost`);
+  report.fps = { fps: +fps.toFixed(1), mapObstacles: after.map, truthObstacles: after.truth, truthMapped: after.covered, windowMs: OPTIONS.fpsWindowMs, mapWaitS: mappedS };
+  console.log(`fps ${fps.toFixed(1)} with ${after.map} obstacles in the map (on ${after.covered} of the true ones; ${s.covered} after ${mappedS.toFixed(1)} s of walking), ${after.truth} in the truth ghost`);
   assert.ok(after.truth >= OPTIONS.obstacles, `${after.truth} true obstacles drawn`);
+  const mapped = `${after.map} obstacles in the map, on ${after.covered} true ones (${s.covered} after ${mappedS.toFixed(1)} s of walking, mode ${after.mode}); not mapped: ${after.unmapped.join(', ')}`;
+  assert.ok(after.map >= OPTIONS.obstacles, mapped);
+  assert.ok(after.covered >= OPTIONS.obstacles, mapped);
   assert.ok(fps >= OPTIONS.minFps, `${fps.toFixed(1)} fps < ${OPTIONS.minFps}`);
 });
 
