@@ -64,9 +64,10 @@ INSTANTIATE_TEST_SUITE_P(All, ShippedScenario, ::testing::ValuesIn(Passing()),
                            return n;
                          });
 
-// Does not hold yet (issue 5 open): johnnie steps over the barrier and walks around the box, then no
-// sequence onto the first tread is found (the treads shrink under the margins and the uncertainty).
-TEST(Seed000, DISABLED_JohnnieStepsOverTheBarrierWalksAroundTheBoxClimbsTheStairs) {
+// Seed 000's experiment with the shipped scenario's noise (seed 1; headless runs are the same step for
+// step): johnnie steps over the barrier, walks around the box and climbs the stairs to the top landing.
+// Not yet with every noise seed (docs/results.md, closed loop).
+TEST(Seed000, JohnnieStepsOverTheBarrierWalksAroundTheBoxClimbsTheStairs) {
   const RunResult r = RunShipped("johnnie-barrier-box-stairs");
   EXPECT_EQ(r.outcome, "reached_goal");
   EXPECT_NE(FindApproach(r, "barrier", "step_over"), nullptr);
