@@ -94,7 +94,8 @@ json StateJson(const guidance::Snapshot& s) {
                {"nodes_expanded", s.plan.nodes_expanded},
                {"planning_ms", Num(s.plan.planning_ms)},
                {"within_deadline", s.plan.within_deadline},
-               {"refusal", s.plan.refusal}};
+               {"refusal", s.plan.refusal},
+               {"outdated_from", s.plan.outdated_from >= 0 ? json(s.plan.outdated_from) : json(nullptr)}};
   json lines = json::array();
   for (const auto& l : s.lines)
     lines.push_back({Num(l.a.x()), Num(l.a.y()), Num(l.b.x()), Num(l.b.y()), guidance::Name(l.label)});

@@ -61,6 +61,9 @@ struct PlanSummary {
   double planning_ms = 0.0;
   bool within_deadline = true;
   std::string refusal;           // why the planner refused, for a person: obstacle, primitive, swing/stance
+  // The map changed after planning and footholds from this index on no longer check against it (the next
+  // step's plan replaces them); -1: all still do.
+  int outdated_from = -1;
 };
 
 struct RobotView {

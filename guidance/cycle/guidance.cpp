@@ -103,6 +103,16 @@ MapObservation Guidance::Plausible(const std::vector<Obstacle>& observed) const 
   return m;
 }
 
+int Guidance::OutdatedFrom() const {
+  if (plan_.steps.empty()) return -1;
+  const StepChecker checker(map_.obstacles(), mission_.area.size() >= 3 ? ToFoot(mission_.area) : Polygon2{}, robot_,
+                            options_.planner.check);
+  const Pose2 X_FP = X_WF_.Inverse().Compose(plan_X_WF_);  // the planning stance frame, seen from now
+  for (size_t i = 0; i < plan_.steps.size(); ++i)
+    if (!checker.CheckStance(X_FP.Compose(plan_.steps[i].pose)).ok) return static_cast<int>(i);
+  return -1;
+}
+
 CycleTiming Guidance::OnFrame(const Frame& frame) {
   CycleTiming timing;
   if (!frame.steady) return timing;
@@ -119,6 +129,7 @@ CycleTiming Guidance::OnFrame(const Frame& frame) {
   m.free_region_F = obs.free_region;
   for (const auto& e : obs.boundary_F) m.boundary_F.insert(m.boundary_F.end(), {e[0], e[1]});
   map_.Update(m);
+  plan_outdated_from_ = OutdatedFrom();
   if (!trusted_this_step_) CorrectFromBoundary(obs);
   trusted_this_step_ = true;
   return timing;
@@ -224,6 +235,8 @@ StepCommand Guidance::NextStep(Foot stance, CycleTiming* timing) {
     req.deadline_ms = options_.deadline_ms * limit_scale_;
   }
   plan_ = PlanSteps(req, robot_, planner);
+  plan_X_WF_ = X_WF_, plan_stance_z_W_ = stance_z_W_;
+  plan_outdated_from_ = -1;
   if (timing) timing->planning_ms = plan_.planning_ms;
   continuation_.clear();
   if (plan_.reaches_target)
@@ -307,12 +320,15 @@ void Guidance::FillSnapshot(Snapshot& s) const {
   p.status = Name(plan_.status);
   if (last_command_.kind == StepCommand::Kind::kStand) p.status = last_command_.reason;
   p.footholds.clear();
-  for (const auto& st : plan_.steps) p.footholds.push_back({st.foot, X_WF_.Compose(st.pose), st.z + stance_z_W_, st.primitive});
+  // In the frame it was planned in: after a step the robot has moved on, the plan not yet.
+  for (const auto& st : plan_.steps)
+    p.footholds.push_back({st.foot, plan_X_WF_.Compose(st.pose), st.z + plan_stance_z_W_, st.primitive});
   p.cost = plan_.cost;
   p.nodes_expanded = plan_.nodes_expanded;
   p.planning_ms = plan_.planning_ms;
   p.within_deadline = plan_.status != PlanResult::Status::kDeadline;
   p.refusal = plan_.refusal.detail;
+  p.outdated_from = plan_outdated_from_;
 }
 
 }  // namespace guidance

@@ -68,6 +68,7 @@ class Guidance final : public StepSource {
  private:
   void CorrectFromBoundary(const Observation& obs);
   MapObservation Plausible(const std::vector<Obstacle>& observed) const;
+  int OutdatedFrom() const;  // plan_'s first foothold the current map refuses, -1: none
   Polygon2 ToFoot(const Polygon2& poly_W) const;
   Polygon2 VisibleFloor(const Frame& frame) const;
 
@@ -87,6 +88,9 @@ class Guidance final : public StepSource {
   size_t next_waypoint_ = 0;
   PlanResult plan_;
   std::vector<int> continuation_;  // plan_ after its first step (primitive indices), for the next call
+  int plan_outdated_from_ = -1;    // first foothold of plan_ the map as it now is refuses (-1: none)
+  Pose2 plan_X_WF_;                // the stance frame plan_ is in, and its sole's height, in S_0
+  double plan_stance_z_W_ = 0.0;
   StepCommand last_command_;
   Gaze gaze_;
   double walked_since_correction_ = 0.0;  // m, odometry since the last boundary correction

@@ -209,6 +209,20 @@ test('the dropped box appears in the map once the robot has looked at it', async
   const m = await page.evaluate(find, arg);
   assert.ok(Math.hypot(m.x - dropped.x, m.y - dropped.y) < 0.25, `map box at (${m.x.toFixed(2)}, ${m.y.toFixed(2)}) near true (${dropped.x.toFixed(2)}, ${dropped.y.toFixed(2)})`);
   await obstaclePixels([m], 40);
+  // No foothold the page draws stands in the map's box: those planned before it was seen are marked
+  // outdated by the daemon and left out (a plan drawn through the box had looked like a step into it).
+  await sleep(500);
+  const inBox = await page.evaluate((id) => {
+    const st = window.__walkguide.state;
+    const b = st.map.obstacles.find((o) => o.id === id);
+    const drawn = st.plan ? st.plan.footholds.slice(0, st.plan.outdatedFrom) : [];
+    return drawn.filter((f) => {
+      const c = Math.cos(-b.yaw), s = Math.sin(-b.yaw);
+      const u = c * (f.x - b.x) - s * (f.y - b.y), v = s * (f.x - b.x) + c * (f.y - b.y);
+      return Math.abs(u) < b.length / 2 && Math.abs(v) < b.width / 2;
+    }).map((f) => `(${f.x.toFixed(2)}, ${f.y.toFixed(2)})`);
+  }, m.id);
+  assert.deepEqual(inBox, [], `footholds drawn inside the map's box: ${inBox.join(' ')}`);
 });
 
 test('a full-page screenshot is written and the session had no console error', async () => {

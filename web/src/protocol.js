@@ -126,6 +126,8 @@ function plan(p) {
     planningMs: num(p.planning_ms ?? p.planning_time_ms ?? (typeof p.planning_time_s === 'number' ? p.planning_time_s * 1000 : undefined), NaN),
     withinDeadline: p.within_deadline !== false,
     refusal: p.refusal ?? p.refusal_reason ?? '',
+    // Footholds from this index on no longer check against the map (it changed after planning).
+    outdatedFrom: Number.isInteger(p.outdated_from) ? p.outdated_from : footholds.length,
   };
 }
 

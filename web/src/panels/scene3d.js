@@ -455,8 +455,9 @@ export class Scene3D {
       this.truthStance.scale.set(this.footLength, this.footWidth, 0.03);
     }
 
-    // Planned footholds, numbered in the order they will be stepped.
-    const fh = st.plan ? st.plan.footholds : [];
+    // Planned footholds, numbered in the order they will be stepped; those the map has since refused are
+    // not drawn (the next step's plan replaces them).
+    const fh = st.plan ? st.plan.footholds.slice(0, st.plan.outdatedFrom) : [];
     const fp = this.pool('footholds', fh.length, (i) => this.makeFootholdEntry(i));
     const path = [];
     if (r) path.push([r.stance.x, r.stance.y]);

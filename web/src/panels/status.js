@@ -65,7 +65,9 @@ export class StatusPanel {
     const p = st.plan;
     if (p) {
       const cost = Number.isFinite(p.cost) ? `, cost ${p.cost.toFixed(2)}` : '';
-      c.plan.textContent = `${p.status || '—'}: ${p.footholds.length} footholds${cost}`;
+      const outdated = p.outdatedFrom < p.footholds.length
+        ? ` (the map changed: ${p.footholds.length - p.outdatedFrom} no longer hold, replanned at the next step)` : '';
+      c.plan.textContent = `${p.status || '—'}: ${p.footholds.length} footholds${cost}${outdated}`;
       c.planning.textContent = `${fmt(p.planningMs, 2, ' ms')}${p.withinDeadline ? '' : ' (deadline missed)'}`;
       c.planning.classList.toggle('warn', !p.withinDeadline);
       c.nodes.textContent = Number.isFinite(p.nodesExpanded) ? String(p.nodesExpanded) : '—';
