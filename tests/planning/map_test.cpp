@@ -259,11 +259,7 @@ TEST(LocalMap, KeepsOutOfViewRemovesWhenSeenEmpty) {
 // taken for floor, the riser below the image) removes nothing.
 TEST(LocalMap, ViewsLyingOnASettledStaircaseAreItsPieces) {
   LocalMap map;
-  MapObservation a;
-  a.visible_F = Rect(0.1, 4, -1.5, 1.5);
-  const Obstacle stairs = ThreeStepStairs();
-  a.obstacles = {stairs};
-  for (int i = 0; i < map.options().settled_views; ++i) map.Update(a);
+  Settle(map, ThreeStepStairs(), Rect(0.1, 4, -1.5, 1.5));
   Obstacle wall = Obs(1.3, 0.0, 0.0, 0.003);  // a fully seen go-around "box" on tread 2
   wall.length = 0.17, wall.width = 0.9, wall.height = 0.48;
   MapObservation b;
