@@ -20,6 +20,12 @@ std::string GuidanceOptions::Validate() const {
   if (!(boundary_max_offset >= 0 && boundary_max_yaw >= 0)) return "boundary_max_*: must be >= 0";
   if (!(boundary_gate >= 0 && boundary_gate_per_m >= 0)) return "boundary_gate, boundary_gate_per_m: must be >= 0";
   if (!(max_view_range > 0)) return "max_view_range: must be > 0";
+  if (!(boundary_explained_distance >= 0)) return "boundary_explained_distance: must be >= 0";
+  if (!(unexplained_depth > 0 && unexplained_height > 0)) return "unexplained_depth, unexplained_height: must be > 0";
+  if (!(unexplained_min_length > 0)) return "unexplained_min_length: must be > 0";
+  if (!(unexplained_track_distance >= 0)) return "unexplained_track_distance: must be >= 0";
+  if (max_steps_without_progress < 1) return "max_steps_without_progress: must be >= 1";
+  if (!(progress_min >= 0)) return "progress_min: must be >= 0";
   return {};
 }
 
@@ -49,6 +55,7 @@ void Guidance::SetGoal(const Goal& goal) {
   const bool same = goal.x == mission_.goal.x && goal.y == mission_.goal.y;
   mission_.goal = goal;
   if (!same) next_waypoint_ = mission_.waypoints.size();  // an operator's goal: go there directly
+  progress_target_ = static_cast<size_t>(-1);
 }
 
 Polygon2 Guidance::ToFoot(const Polygon2& poly_W) const { return Transform(poly_W, X_WF_.Inverse()); }
@@ -76,6 +83,11 @@ Polygon2 Guidance::VisibleFloor(const Frame& f) const {
   return pts.size() >= 3 ? ConvexHull(pts) : Polygon2{};
 }
 
+std::array<Polygon2, 2> Guidance::Feet() const {
+  return {RectangleCorners({0, 0}, 0, robot_.foot.length, robot_.foot.width),
+          RectangleCorners(swing_F_.p(), swing_F_.yaw, robot_.foot.length, robot_.foot.width)};
+}
+
 MapObservation Guidance::Plausible(const std::vector<Obstacle>& observed) const {
   // The feet stand where they stand: an observation whose base covers a foot is wrong (typically an
   // obstacle cut by the image's lower edge). Perception marks a height it could not measure with a large
@@ -83,8 +95,7 @@ MapObservation Guidance::Plausible(const std::vector<Obstacle>& observed) const 
   // new one. A partial view over a known box adds nothing the map has not: it would only spoil its size
   // and faces. Over a staircase it shows the next riser, which the map takes from it. Any of these, when
   // it lies on a known track, still says the obstacle is there: the track is confirmed, not measured.
-  const Polygon2 feet[2] = {RectangleCorners({0, 0}, 0, robot_.foot.length, robot_.foot.width),
-                            RectangleCorners(swing_F_.p(), swing_F_.yaw, robot_.foot.length, robot_.foot.width)};
+  const auto feet = Feet();
   MapObservation m;
   for (const auto& o : observed) {
     const Polygon2 base = RectangleCorners(o.pose.p(), o.pose.yaw, o.length, o.width);
@@ -101,6 +112,60 @@ MapObservation Guidance::Plausible(const std::vector<Obstacle>& observed) const 
     }
   }
   return m;
+}
+
+std::vector<Obstacle> Guidance::UnexplainedBoundary(const Observation& obs) const {
+  // Perception knows the boundary only as a dark edge reaching the image's border; the guidance knows
+  // where the area's edges are. A wall across the view looks the same, and walking on would walk into
+  // it: an edge that no known edge explains is an obstacle's near face until its place is seen free.
+  std::vector<Obstacle> out;
+  if (mission_.area.size() < 3) return out;
+  const Eigen::Vector2d camera_F = last_X_FC_.translation().head<2>();
+  Eigen::Vector2d view_F = last_X_FC_.linear().col(2).head<2>();  // the optical axis on the floor
+  if (view_F.norm() < 1e-9) return out;
+  const auto feet = Feet();
+  std::vector<std::array<Eigen::Vector2d, 2>> edges = obs.boundary_F;
+  edges.insert(edges.end(), obs.edge_like_F.begin(), obs.edge_like_F.end());
+  for (const auto& e : edges) {
+    const Eigen::Vector2d a = X_WF_.Apply(e[0]), b = X_WF_.Apply(e[1]);
+    const double len = (b - a).norm();
+    if (len < options_.unexplained_min_length) continue;
+    if (!PointInPolygon(mission_.area, 0.5 * (a + b))) continue;  // beyond the area: never walked on
+    bool explained = false;
+    for (size_t i = 0; i < mission_.area.size() && !explained; ++i) {
+      const Eigen::Vector2d p = mission_.area[i], q = mission_.area[(i + 1) % mission_.area.size()];
+      explained = DistancePointSegment(a, p, q) <= options_.boundary_explained_distance &&
+                  DistancePointSegment(b, p, q) <= options_.boundary_explained_distance;
+    }
+    // Near a barrier, a staircase or a fully seen box: a close-up of its faces or risers cut by the
+    // image's edges, often misplaced (the map refines the track from what perception reports). Wall
+    // tracks are partly seen boxes, so the next piece of a wall still adds to it.
+    bool on_track = false;
+    const Eigen::Vector2d mid_F = 0.5 * (e[0] + e[1]);
+    for (const auto& t : map_.obstacles()) {
+      if (t.cls == ObstacleClass::kGoAround && !t.fully_visible) continue;
+      const Polygon2 fp = RectangleCorners(t.pose.p(), t.pose.yaw, t.length, t.width);
+      on_track = on_track || PointInPolygon(fp, mid_F) || DistanceToBoundary(fp, mid_F) <= options_.unexplained_track_distance;
+    }
+    // Behind the camera's floor point (a hypothesis around the robot itself): no face it walks into.
+    const bool behind = (mid_F - camera_F).dot(view_F) <= 0;
+    if (explained || on_track || behind) continue;
+    Obstacle o;
+    o.cls = ObstacleClass::kGoAround;
+    const Eigen::Vector2d along = (e[1] - e[0]) / len;
+    Eigen::Vector2d away(-along.y(), along.x());
+    if (away.dot(mid_F - camera_F) < 0) away = -away;
+    const Eigen::Vector2d centre = mid_F + 0.5 * options_.unexplained_depth * away;
+    o.pose = {centre.x(), centre.y(), std::atan2(away.y(), away.x())};
+    o.length = options_.unexplained_depth, o.width = len, o.height = options_.unexplained_height;
+    o.sigma_pos = o.sigma_yaw = 0.02;
+    o.sigma_size = options_.unmeasured_sigma;
+    o.fully_visible = false;
+    const Polygon2 base = RectangleCorners(o.pose.p(), o.pose.yaw, o.length, o.width);
+    if (ConvexDistance(base, feet[0]) == 0.0 || ConvexDistance(base, feet[1]) == 0.0) continue;  // stepped over
+    out.push_back(o);
+  }
+  return out;
 }
 
 int Guidance::OutdatedFrom() const {
@@ -125,6 +190,7 @@ CycleTiming Guidance::OnFrame(const Frame& frame) {
   if (!obs.flags.Trusted()) return timing;  // nothing from an untrusted frame enters the map
   free_region_F_ = obs.free_region;
   MapObservation m = Plausible(obs.obstacles);
+  for (Obstacle& o : UnexplainedBoundary(obs)) m.obstacles.push_back(std::move(o));
   m.visible_F = VisibleFloor(frame);
   m.free_region_F = obs.free_region;
   for (const auto& e : obs.boundary_F) m.boundary_F.insert(m.boundary_F.end(), {e[0], e[1]});
@@ -215,6 +281,18 @@ StepCommand Guidance::NextStep(Foot stance, CycleTiming* timing) {
     c.reason = "perception_failure";
     return last_command_ = c;
   }
+  if (progress_target_ != next_waypoint_) {
+    progress_target_ = next_waypoint_;
+    best_target_distance_ = 1e300;
+    steps_without_progress_ = 0;
+  }
+  const double target_distance = (target_F - centre_F).norm();
+  if (target_distance < best_target_distance_ - options_.progress_min) {
+    best_target_distance_ = target_distance;
+    steps_without_progress_ = 0;
+  } else if (last_command_.kind == StepCommand::Kind::kStep) {
+    ++steps_without_progress_;
+  }
 
   PlanRequest req;
   req.stance = stance;
@@ -257,6 +335,20 @@ StepCommand Guidance::NextStep(Foot stance, CycleTiming* timing) {
     return last_command_ = c;
   }
   limit_scale_ = 1.0;
+  if (steps_without_progress_ >= options_.max_steps_without_progress) {
+    if (!plan_.reaches_target) {
+      c.reason = "no_progress";
+      double nearest = 1e300;  // what it is stuck at: the mapped obstacle nearest the robot
+      const Polygon2 centre{centre_F};
+      for (const auto& o : map_.obstacles()) {
+        const double d = ConvexDistance(RectangleCorners(o.pose.p(), o.pose.yaw, o.length, o.width), centre);
+        if (d < nearest) nearest = d, c.blocking_obstacle = o.id;
+      }
+      return last_command_ = c;
+    }
+    steps_without_progress_ = 0;
+    best_target_distance_ = target_distance;
+  }
   const PlannedStep& s = plan_.steps.front();
   c.kind = StepCommand::Kind::kStep;
   c.swing = s.foot;
@@ -303,6 +395,8 @@ void Guidance::OnStepDone(const Odometry& odometry) {
   swing_z_F_ = -odometry.dz;
   previous_length_ = planned_length_;
   stance_ = Other(stance_);
+  const auto feet = Feet();
+  map_.RemovePartialUnder({feet[0], feet[1]});
 }
 
 void Guidance::FillSnapshot(Snapshot& s) const {

@@ -9,6 +9,7 @@
 #include "guidance/perception/perception.h"
 #include "guidance/planning/planner.h"
 
+#include <array>
 #include <optional>
 #include <string>
 #include <vector>
@@ -36,6 +37,19 @@ struct GuidanceOptions {
   double boundary_gate = 0.03;
   double boundary_gate_per_m = 0.03;
   double max_view_range = 5.0;      // m, the floor seen beyond this is not "seen empty" (map removal)
+  // A dark edge the perception took for the walking area's boundary, but farther than this from every
+  // known edge of the area, is the near face of something as dark as the band (a wall across the whole
+  // view): it enters the map as a partly seen obstacle to go around, this deep and high (m).
+  double boundary_explained_distance = 0.3;
+  double unexplained_depth = 0.3;
+  double unexplained_height = 1.0;
+  double unexplained_min_length = 0.1;  // m, shorter pieces are noise
+  double unexplained_track_distance = 0.5;  // m, an edge this near a fully seen track is a view of it
+  // A robot that has taken this many steps without coming progress_min (m) nearer its target than it
+  // ever was is shuffling, not walking around something: it stands (`no_progress`) until a plan reaches
+  // the target again. Standing steps do not count.
+  int max_steps_without_progress = 30;
+  double progress_min = 0.05;
   double unmeasured_sigma = 0.25;   // m, an observation's sigma_size from which its size counts as not measured
   double arrival_fraction = 0.5;    // aim within this share of the goal tolerance: dead reckoning drifts
   std::string Validate() const;
@@ -68,6 +82,8 @@ class Guidance final : public StepSource {
  private:
   void CorrectFromBoundary(const Observation& obs);
   MapObservation Plausible(const std::vector<Obstacle>& observed) const;
+  std::vector<Obstacle> UnexplainedBoundary(const Observation& obs) const;
+  std::array<Polygon2, 2> Feet() const;  // stance and swing foot soles in S_F
   int OutdatedFrom() const;  // plan_'s first foothold the current map refuses, -1: none
   Polygon2 ToFoot(const Polygon2& poly_W) const;
   Polygon2 VisibleFloor(const Frame& frame) const;
@@ -96,6 +112,9 @@ class Guidance final : public StepSource {
   double walked_since_correction_ = 0.0;  // m, odometry since the last boundary correction
   double limit_scale_ = 1.0;  // the deadline (or node budget) grows by this after missed deadlines
   int untrusted_steps_ = 0;
+  double best_target_distance_ = 1e300;  // m, nearest the robot's centre has come to the current target
+  int steps_without_progress_ = 0;
+  size_t progress_target_ = static_cast<size_t>(-1);  // next_waypoint_ the two above belong to
   bool trusted_this_step_ = false;
   // Latest analysed frame, for the snapshot.
   std::vector<LabelledSegment> lines_;

@@ -238,13 +238,25 @@ MapUpdateStats LocalMap::Update(const MapObservation& obs) {
       }
     }
     double s_pos = 0, s_yaw = 0, s_size = 0;
+    const Polygon2 before = Footprint(t);
     t.pose.x = Fuse(t.pose.x, t.sigma_pos, a.pose.x, a.sigma_pos, &s_pos, options_.min_sigma_pos);
     t.pose.y = Fuse(t.pose.y, t.sigma_pos, a.pose.y, a.sigma_pos, &s_pos, options_.min_sigma_pos);
     t.z = Fuse(t.z, t.sigma_pos, a.z, a.sigma_pos, &s_pos, options_.min_sigma_pos);
     t.pose.yaw = WrapAngle(t.pose.yaw + Fuse(0.0, t.sigma_yaw, dyaw, a.sigma_yaw, &s_yaw, options_.min_sigma_yaw));
-    // A partly visible observation only bounds the size from below; it does not refine it.
     if (!a.fully_visible && !t.fully_visible) {
-      t.length = std::max(t.length, a.length), t.width = std::max(t.width, a.width);
+      // Pieces of one obstacle cut by the image's edges (a wall wider than the view): it covers at least
+      // all of both, so the track becomes the rectangle around them, along the fused yaw.
+      Polygon2 pts = before;
+      for (const auto& c : Footprint(a)) pts.push_back(c);
+      const Eigen::Vector2d u(std::cos(t.pose.yaw), std::sin(t.pose.yaw)), v(-u.y(), u.x());
+      double u0 = 1e300, u1 = -1e300, v0 = 1e300, v1 = -1e300;
+      for (const auto& c : pts) {
+        u0 = std::min(u0, c.dot(u)), u1 = std::max(u1, c.dot(u));
+        v0 = std::min(v0, c.dot(v)), v1 = std::max(v1, c.dot(v));
+      }
+      const Eigen::Vector2d centre = 0.5 * (u0 + u1) * u + 0.5 * (v0 + v1) * v;
+      t.pose.x = centre.x(), t.pose.y = centre.y();
+      t.length = u1 - u0, t.width = v1 - v0;
       t.height = std::max(t.height, a.height);
     } else if (a.fully_visible) {
       if (t.fully_visible) {
@@ -313,6 +325,27 @@ MapUpdateStats LocalMap::Update(const MapObservation& obs) {
   state_ = std::move(kept_state);
   if (obs.boundary_F.size() >= 3) boundary_F_ = obs.boundary_F;
   return stats;
+}
+
+std::vector<int> LocalMap::RemovePartialUnder(const std::vector<Polygon2>& soles) {
+  std::vector<int> removed;
+  std::vector<Obstacle> kept;
+  std::vector<TrackState> kept_state;
+  for (size_t i = 0; i < obstacles_.size(); ++i) {
+    const Obstacle& t = obstacles_[i];
+    bool under = false;
+    if (t.cls == ObstacleClass::kGoAround && !t.fully_visible)
+      for (const auto& sole : soles) under = under || ConvexDistance(Footprint(t), sole) == 0.0;
+    if (under) {
+      removed.push_back(t.id);
+      continue;
+    }
+    kept.push_back(t);
+    kept_state.push_back(state_[i]);
+  }
+  obstacles_ = std::move(kept);
+  state_ = std::move(kept_state);
+  return removed;
 }
 
 void LocalMap::MoveToNextFoot(const Odometry& odometry) {

@@ -80,6 +80,10 @@ class LocalMap {
   // grows by the odometry noise of the step.
   void MoveToNextFoot(const Odometry& odometry);
 
+  // Removes the partly seen go-around tracks that overlap a sole (S_F): a foot stands there, so what
+  // was taken for an obstacle's piece is floor. Fully seen and other tracks stay. Returns their ids.
+  std::vector<int> RemovePartialUnder(const std::vector<Polygon2>& soles);
+
   const std::vector<Obstacle>& obstacles() const { return obstacles_; }
   const Polygon2& boundary() const { return boundary_F_; }
   const MapOptions& options() const { return options_; }

@@ -522,9 +522,10 @@ std::vector<ObjectModel> ClassifyObjects(const SceneAnalysis& scene, const Camer
     // Seed 000, 3.B: an object is a closed chain inside the walking area; one reaching the image edge
     // without any measured height cannot be told from the floor's edge.
     const double range = (ob.pose.p() - view.c_F.head<2>()).norm() - 0.5 * side_min;
-    if (side_max > o.max_footprint_m || (side_min < o.min_footprint_m && !height_known) ||
-        (so.touches_border && !height_known && !so.base_hidden) || range > o.max_range_m) {
+    const bool edge_like = side_max > o.max_footprint_m || (so.touches_border && !height_known && !so.base_hidden);
+    if (edge_like || (side_min < o.min_footprint_m && !height_known) || range > o.max_range_m) {
       model.plausible = false;
+      model.edge_like = edge_like && model.rectangular && ob.cls == ObstacleClass::kGoAround && range <= o.max_range_m;
       model.note += "; rejected: footprint " + std::to_string(ob.length) + " x " + std::to_string(ob.width) + " m";
     }
     // Uncertainty: floor back-projection error from the camera orientation and the line fit.

@@ -59,6 +59,10 @@ struct ObjectModel {
   std::string note;                                      // how it was reconstructed, or why not
   double nearest_distance = 0.0;                         // m, floor distance from the foot origin to the base
   bool plausible = true;  // false: footprint unlike an object's (floor/room edge, sliver); never reported as an obstacle
+  // Not plausible because it looks like the floor's or the room's edge (wider than max_footprint_m, or
+  // cut by the image's edge with no height), yet a rectangle too high to step over: only who knows the
+  // area can tell it from a wall.
+  bool edge_like = false;
 };
 
 std::vector<ObjectModel> ClassifyObjects(const SceneAnalysis& scene, const CameraIntrinsics& K,

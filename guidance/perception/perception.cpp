@@ -33,6 +33,20 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double Ms(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); }
 
+// The footprint's side whose middle lies nearest the camera's floor point.
+std::array<Eigen::Vector2d, 2> NearFace(const Obstacle& o, const Eigen::Vector2d& camera) {
+  const Polygon2 c = RectangleCorners(o.pose.p(), o.pose.yaw, o.length, o.width);
+  std::array<Eigen::Vector2d, 2> best{c[0], c[1]};
+  double best_d = 1e300;
+  for (size_t i = 0; i < c.size(); ++i) {
+    const Eigen::Vector2d& a = c[i];
+    const Eigen::Vector2d& b = c[(i + 1) % c.size()];
+    const double d = (0.5 * (a + b) - camera).norm();
+    if (d < best_d) best_d = d, best = {a, b};
+  }
+  return best;
+}
+
 double Bilinear(const cv::Mat& g, double x, double y) {
   x = std::clamp(x, 0.0, g.cols - 1.001);
   y = std::clamp(y, 0.0, g.rows - 1.001);
@@ -179,6 +193,7 @@ Observation Perceive(const Frame& frame, const RobotModel& robot, const Percepti
       continue;
     }
     obs.messages.push_back("hypothesis " + it->note);
+    if (it->edge_like) obs.edge_like_F.push_back(NearFace(it->obstacle, view.c_F.head<2>()));
     rejected.push_back(std::move(*it));
     it = models.erase(it);
   }

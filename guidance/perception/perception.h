@@ -62,6 +62,9 @@ struct Observation {
   std::vector<LabelledSegment> segments;          // left image
   Polygon2 free_region;                           // S_F
   std::vector<std::array<Eigen::Vector2d, 2>> boundary_F;  // walking-area boundary edges seen, S_F
+  // Near faces (on the floor, S_F) of hypotheses rejected as edge-like: the area's edge, or something
+  // wider than the view. Perception cannot tell which; the guidance, knowing the area, can.
+  std::vector<std::array<Eigen::Vector2d, 2>> edge_like_F;
   StageTiming timing;
   double blur_sigma_px = 0.0;                     // estimated edge blur of the left image
   double mean_gray = 0.0;

@@ -127,6 +127,52 @@ TEST(LocalMap, PartialViewsBoundTheSizeFromBelow) {
   EXPECT_NEAR(map.obstacles()[0].width, 0.45, 1e-12);
 }
 
+// Two pieces of a wall wider than the view, seen a little apart: the track covers both wholly (a mean
+// of their centres with the larger width would leave an end of each outside it).
+TEST(LocalMap, PartialPiecesOfOneObstacleAreCoveredWhole) {
+  LocalMap map;
+  MapObservation a;
+  Obstacle p1 = Obs(2.0, 0.0, 0.0, 0.01);
+  p1.fully_visible = false, p1.length = 0.30, p1.width = 1.0;  // y in [-0.5, 0.5]
+  Obstacle p2 = p1;
+  p2.pose.y = 0.25;  // y in [-0.25, 0.75]
+  a.obstacles = {p1};
+  map.Update(a);
+  a.obstacles = {p2};
+  map.Update(a);
+  ASSERT_EQ(map.obstacles().size(), 1u);
+  const Obstacle& t = map.obstacles()[0];
+  EXPECT_NEAR(t.pose.y, 0.125, 1e-9);
+  EXPECT_NEAR(t.width, 1.25, 1e-9);
+  EXPECT_NEAR(t.pose.x, 2.0, 1e-9);
+  EXPECT_NEAR(t.length, 0.30, 1e-9);
+}
+
+// A foot set down where a partly seen piece was mapped proves it floor: the piece goes, a fully seen
+// box and a barrier under the same foot stay (the map disagreeing with the feet there is a real error).
+TEST(LocalMap, APartlySeenPieceUnderAFootIsRemoved) {
+  LocalMap map;
+  MapObservation a;
+  Obstacle piece = Obs(1.0, 0.0, 0.0, 0.01);
+  piece.fully_visible = false;
+  Obstacle box = Obs(1.0, 1.0, 0.0, 0.01);
+  Obstacle barrier = Obs(1.0, -1.0, 0.0, 0.01, ObstacleClass::kStepOver);
+  barrier.fully_visible = false;
+  a.obstacles = {piece, box, barrier};
+  map.Update(a);
+  ASSERT_EQ(map.obstacles().size(), 3u);
+  const std::vector<Polygon2> soles = {Rect(0.75, 0.97, 0.9, 1.02), Rect(0.75, 0.97, -0.06, 0.06),
+                                       Rect(0.75, 0.97, -1.02, -0.9)};
+  const std::vector<int> removed = map.RemovePartialUnder(soles);
+  ASSERT_EQ(removed.size(), 1u);
+  EXPECT_EQ(removed[0], 0);
+  ASSERT_EQ(map.obstacles().size(), 2u);
+  EXPECT_EQ(map.obstacles()[0].id, 1);
+  EXPECT_EQ(map.obstacles()[1].id, 2);
+  // Away from every sole nothing goes.
+  EXPECT_TRUE(map.RemovePartialUnder({Rect(3.0, 3.2, 0.0, 0.1)}).empty());
+}
+
 // A box confirmed by several full views keeps its size and place when one odd view (its outline taken
 // for a round object from an oblique angle) disagrees; a young track would take the larger footprint.
 TEST(LocalMap, ASettledTrackIsNotReplacedByOneOddView) {

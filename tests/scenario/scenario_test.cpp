@@ -91,6 +91,32 @@ TEST(Seed001, BartStopsInFrontOfTheBoxAndGoesOnWhenItIsRemoved) {
   EXPECT_TRUE(stopped_and_resumed);
 }
 
+// A wall across the whole area: its base spans the image from side to side like the area's edge (a
+// dark one is even taken for the boundary band). The robot stops in front of it, naming it, and no
+// foothold comes nearer than 5 cm to its face.
+class WallAcrossTheArea : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(WallAcrossTheArea, JohnnieStopsInFrontOfIt) {
+  Scenario s;
+  const RunResult r = RunShipped(GetParam(), &s);
+  EXPECT_EQ(r.outcome, "blocked");
+  EXPECT_TRUE(r.collisions.empty());
+  ASSERT_FALSE(r.stops.empty());
+  EXPECT_EQ(r.stops.front().obstacle, "wall");
+  ASSERT_EQ(s.obstacles.size(), 1u);
+  const double face = s.obstacles[0].x - 0.5 * s.obstacles[0].length;
+  const auto robot = LoadRobotModel("johnnie");
+  ASSERT_TRUE(robot) << robot.error;
+  const double hl = 0.5 * robot.value->foot.length, hw = 0.5 * robot.value->foot.width;
+  double toe = -1e9;  // the farthest any foot reached along x
+  for (const auto& f : r.footholds) toe = std::max(toe, f.x + hl * std::abs(std::cos(f.yaw)) + hw * std::abs(std::sin(f.yaw)));
+  EXPECT_LT(toe, face - 0.05);
+  EXPECT_GT(toe, face - 0.8) << "stopped far before the wall";
+}
+
+INSTANTIATE_TEST_SUITE_P(Johnnie, WallAcrossTheArea, ::testing::Values("johnnie-wall", "johnnie-dark-wall"),
+                         [](const auto& p) { return p.param == std::string("johnnie-wall") ? std::string("Light") : std::string("Dark"); });
+
 // Headless runs bound the planning by node expansions, not wall time: the same seed gives the same run
 // step for step however loaded the machine is. Johnnie's planning hits its limit on most of the first
 // steps of seed 000 (a wall-clock deadline there would cut it elsewhere under the load below).
