@@ -310,8 +310,11 @@ MapUpdateStats LocalMap::Update(const MapObservation& obs) {
       // often not recognised as the staircase they are.
       const bool settled_stairs =
           obstacles_[i].cls == ObstacleClass::kStairs && state_[i].full_views >= options_.settled_views;
+      // Likewise a barrier: close up, below the camera, its far edge reads as the boundary and its ends
+      // as slivers, and walking on over a barrier taken for gone means walking into it.
+      const bool barrier = obstacles_[i].cls == ObstacleClass::kStepOver;
       if (in_view && seen_free) state_[i].misses = std::max(state_[i].misses + 1, options_.misses_to_remove);
-      else if (in_view && !settled_stairs) ++state_[i].misses;
+      else if (in_view && !settled_stairs && !barrier) ++state_[i].misses;
       if (state_[i].misses >= options_.misses_to_remove) {
         ++stats.removed;
         stats.removed_ids.push_back(obstacles_[i].id);

@@ -24,6 +24,7 @@ std::string ClassifyOptions::Validate() const {
   if (!(max_range_m > 0)) return "max_range_m: must be > 0";
   if (!(unknown_sigma_m > 0)) return "unknown_sigma_m: must be > 0";
   if (!(min_footprint_m > 0 && max_footprint_m > min_footprint_m)) return "min_footprint_m, max_footprint_m: need 0 < min < max";
+  if (!(min_object_side_m >= 0 && min_object_side_m < max_footprint_m)) return "min_object_side_m: must be in [0, max_footprint_m)";
   if (!(pose_sigma_rad >= 0 && pixel_sigma >= 0)) return "pose_sigma_rad, pixel_sigma: must be >= 0";
   return {};
 }
@@ -523,7 +524,9 @@ std::vector<ObjectModel> ClassifyObjects(const SceneAnalysis& scene, const Camer
     // without any measured height cannot be told from the floor's edge.
     const double range = (ob.pose.p() - view.c_F.head<2>()).norm() - 0.5 * side_min;
     const bool edge_like = side_max > o.max_footprint_m || (so.touches_border && !height_known && !so.base_hidden);
-    if (edge_like || (side_min < o.min_footprint_m && !height_known) || range > o.max_range_m) {
+    // Both sides short: a speck of some other object's edge, whatever height it was given.
+    const bool speck = side_max < o.min_object_side_m;
+    if (edge_like || speck || (side_min < o.min_footprint_m && !height_known) || range > o.max_range_m) {
       model.plausible = false;
       model.edge_like = edge_like && model.rectangular && ob.cls == ObstacleClass::kGoAround && range <= o.max_range_m;
       model.note += "; rejected: footprint " + std::to_string(ob.length) + " x " + std::to_string(ob.width) + " m";

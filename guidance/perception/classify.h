@@ -38,6 +38,7 @@ struct ClassifyOptions {
   double max_footprint_m = 2.0;      // a hypothesis whose footprint side exceeds this is no object (floor/room edge)
   double max_range_m = 6.0;          // m, hypotheses whose base is farther from the camera are noise at the range cap
   double min_footprint_m = 0.02;     // a hypothesis thinner than this is no object (sliver of another edge)
+  double min_object_side_m = 0.1;    // one whose longer side is shorter than this is a speck of another edge
   double pose_sigma_rad = 0.0009;    // 1-sigma error of the measured camera orientation
   double pixel_sigma = 0.2;          // px, 1-sigma error of a fitted line
   std::string Validate() const;

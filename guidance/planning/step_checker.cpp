@@ -135,6 +135,7 @@ std::string CheckOptions::Validate() const {
   auto bad = [](double v) { return !std::isfinite(v) || v < 0; };
   if (bad(k_sigma)) return "planner: k_sigma must be finite and >= 0";
   if (bad(support_margin)) return "planner: support_margin must be finite and >= 0 m";
+  if (bad(beyond_stairs_top)) return "planner: beyond_stairs_top must be finite and >= 0 m";
   if (bad(area_margin)) return "planner: area_margin must be finite and >= 0 m";
   if (bad(sweep_skin) || sweep_skin > 0.01) return "planner: sweep_skin must be in [0, 0.01] m";
   if (!(max_sweep_yaw_step > 0) || !std::isfinite(max_sweep_yaw_step)) return "planner: max_sweep_yaw_step must be > 0 rad";
@@ -270,6 +271,10 @@ StepChecker::StepChecker(const std::vector<Obstacle>& obstacles, const Polygon2&
           z += o.steps[i].rise;
           if (x0 < hl - 1e-9) add(static_cast<int>(i), x0, hl, -hw, hw, z, z);  // tread tops: not raised
           x0 += o.steps[i].depth;
+        }
+        if (options.beyond_stairs_top > 0) {
+          add(static_cast<int>(o.steps.size()), hl, hl + options.beyond_stairs_top, -hw, hw, z + 0.5, z + 0.5);
+          solids_.back().cls = ObstacleClass::kGoAround;  // not a tread: never stood on
         }
       }
       // Standing on this staircase: its base is the floor.

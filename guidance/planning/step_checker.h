@@ -18,6 +18,10 @@ struct CheckOptions {
   double k_sigma = 2.0;            // obstacles grow by k_sigma times their 1-sigma edge uncertainty (1)
   double support_margin = 0.01;    // m, a stance foot keeps this far inside its tread's edges
   double area_margin = 0.02;       // m, feet keep this far inside the walking area
+  // m: behind a staircase's last tread lies what was never seen from below it (often more staircase
+  // than the map knows). A solid this deep and half a metre above the top closes it: no foot steps
+  // down there, none swings through it.
+  double beyond_stairs_top = 0.4;
   double sweep_skin = 0.001;       // m, the swept sole starts and ends this far above its surface
   double max_sweep_yaw_step = 0.05;  // rad, a turning swing is cut into pieces of at most this turn
   double limit_tolerance = 1e-6;   // m, slack on the robot's step-over and rise limits

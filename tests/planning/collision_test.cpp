@@ -64,6 +64,17 @@ TEST(StepChecker, StanceOnFloorTreadsAndEdges) {
   EXPECT_NEAR(r.foothold.z, 0.18, 1e-12);
   // Hanging over the side of the staircase: refused.
   EXPECT_FALSE(c.CheckStance({1.9, 0.5, 0.0}).ok);
+  // Down on the floor just behind the top (x 2.2): never seen from below, refused, naming the
+  // staircase; beyond_stairs_top (0.4) and eps behind it, the floor is the floor again.
+  r = c.CheckStance({2.2 + 0.11 + 0.05, 0.0, 0.0});
+  EXPECT_FALSE(r.ok);
+  EXPECT_EQ(r.refusal.obstacle_id, 5);
+  EXPECT_TRUE(c.CheckStance({2.2 + 0.4 + 0.11 + 0.05, 0.0, 0.0}).ok);
+  CheckOptions open = o;
+  open.beyond_stairs_top = 0.0;
+  EXPECT_TRUE(StepChecker({Stairs(5, 1.0, 0.0, 1.0, {{0.3, 0.06}, {0.3, 0.06}, {0.6, 0.06}})}, {}, j, open)
+                  .CheckStance({2.2 + 0.11 + 0.05, 0.0, 0.0})
+                  .ok);
 }
 
 TEST(StepChecker, SwingOverBarrierNeedsClearanceAndRoom) {

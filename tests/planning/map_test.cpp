@@ -262,6 +262,30 @@ TEST(LocalMap, ADropoutOverOneStepKeepsTheTrack) {
   EXPECT_EQ(map.Update(nothing).removed, 1);
 }
 
+// A barrier in view but not recognised (close up its far edge reads as the boundary) stays however
+// many frames miss it; seen as floor, it goes at once. A box missed as often goes.
+TEST(LocalMap, AMissedBarrierGoesOnlyWhenSeenAsFloor) {
+  MapOptions opt;
+  opt.misses_to_remove = 2;
+  LocalMap map(opt);
+  MapObservation a;
+  Obstacle barrier = Obs(1.0, 0.0, 0.0, 0.01, ObstacleClass::kStepOver);
+  barrier.length = 0.05, barrier.width = 0.7, barrier.height = 0.03;
+  a.obstacles = {barrier, Obs(1.0, 1.5, 0.0, 0.01)};
+  a.visible_F = Rect(0.3, 3, -2, 2);
+  map.Update(a);
+  ASSERT_EQ(map.obstacles().size(), 2u);
+  MapObservation missed;
+  missed.visible_F = a.visible_F;
+  for (int i = 0; i < 10; ++i) map.Update(missed);
+  ASSERT_EQ(map.obstacles().size(), 1u);
+  EXPECT_EQ(map.obstacles()[0].cls, ObstacleClass::kStepOver);
+  MapObservation floor = missed;
+  floor.free_region_F = Rect(0.3, 3, -2, 2);
+  EXPECT_EQ(map.Update(floor).removed, 1);
+  EXPECT_TRUE(map.obstacles().empty());
+}
+
 TEST(LocalMap, KeepsOutOfViewRemovesWhenSeenEmpty) {
   MapOptions opt;
   opt.misses_to_remove = 2;
