@@ -43,7 +43,9 @@ struct GuidanceOptions {
   double boundary_explained_distance = 0.3;
   double unexplained_depth = 0.3;
   double unexplained_height = 1.0;
-  double unexplained_min_length = 0.1;  // m, shorter pieces are noise
+  // m, shorter pieces are more likely a box cut by the image edge, which perception reports itself once
+  // it sees it whole, than a wall across the view (whose seen face spans the image: 1-2 m)
+  double unexplained_min_length = 0.5;
   double unexplained_track_distance = 0.5;  // m, an edge this near a fully seen track is a view of it
   // A robot that has taken this many steps without coming progress_min (m) nearer its target than it
   // ever was is shuffling, not walking around something: it stands (`no_progress`) until a plan reaches
