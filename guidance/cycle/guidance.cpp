@@ -137,19 +137,21 @@ std::vector<Obstacle> Guidance::UnexplainedBoundary(const Observation& obs) cons
       explained = DistancePointSegment(a, p, q) <= options_.boundary_explained_distance &&
                   DistancePointSegment(b, p, q) <= options_.boundary_explained_distance;
     }
+    if (explained) continue;
     // Near a barrier, a staircase or a fully seen box: a close-up of its faces or risers cut by the
     // image's edges, often misplaced (the map refines the track from what perception reports). Wall
     // tracks are partly seen boxes, so the next piece of a wall still adds to it.
     bool on_track = false;
     const Eigen::Vector2d mid_F = 0.5 * (e[0] + e[1]);
-    for (const auto& t : map_.obstacles()) {
+    for (size_t i = 0; i < map_.obstacles().size() && !on_track; ++i) {
+      const Obstacle& t = map_.obstacles()[i];
       if (t.cls == ObstacleClass::kGoAround && !t.fully_visible) continue;
       const Polygon2 fp = RectangleCorners(t.pose.p(), t.pose.yaw, t.length, t.width);
-      on_track = on_track || PointInPolygon(fp, mid_F) || DistanceToBoundary(fp, mid_F) <= options_.unexplained_track_distance;
+      on_track = PointInPolygon(fp, mid_F) || DistanceToBoundary(fp, mid_F) <= options_.unexplained_track_distance;
     }
     // Behind the camera's floor point (a hypothesis around the robot itself): no face it walks into.
     const bool behind = (mid_F - camera_F).dot(view_F) <= 0;
-    if (explained || on_track || behind) continue;
+    if (on_track || behind) continue;
     Obstacle o;
     o.cls = ObstacleClass::kGoAround;
     const Eigen::Vector2d along = (e[1] - e[0]) / len;

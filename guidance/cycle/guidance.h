@@ -37,16 +37,16 @@ struct GuidanceOptions {
   double boundary_gate = 0.03;
   double boundary_gate_per_m = 0.03;
   double max_view_range = 5.0;      // m, the floor seen beyond this is not "seen empty" (map removal)
-  // A dark edge the perception took for the walking area's boundary, but farther than this from every
-  // known edge of the area, is the near face of something as dark as the band (a wall across the whole
-  // view): it enters the map as a partly seen obstacle to go around, this deep and high (m).
+  // An edge perception took for the walking area's boundary or rejected as edge-like, but farther than
+  // this from every known edge of the area, is the near face of something wider than the view (a wall
+  // across it): it enters the map as a partly seen obstacle to go around, this deep and high (m).
   double boundary_explained_distance = 0.3;
   double unexplained_depth = 0.3;
   double unexplained_height = 1.0;
   // m, shorter pieces are more likely a box cut by the image edge, which perception reports itself once
   // it sees it whole, than a wall across the view (whose seen face spans the image: 1-2 m)
   double unexplained_min_length = 0.5;
-  double unexplained_track_distance = 0.5;  // m, an edge this near a fully seen track is a view of it
+  double unexplained_track_distance = 0.5;  // m, an edge this near a barrier, staircase or fully seen box is a view of it
   // A robot that has taken this many steps without coming progress_min (m) nearer its target than it
   // ever was is shuffling, not walking around something: it stands (`no_progress`) until a plan reaches
   // the target again. Standing steps do not count.
