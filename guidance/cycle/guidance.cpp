@@ -296,6 +296,11 @@ StepCommand Guidance::NextStep(Foot stance, CycleTiming* timing) {
     ++steps_without_progress_;
   }
 
+  {
+    // The feet stand where they stand: a riser or a tread mapped a little off under one moves to fit it.
+    const auto feet = Feet();
+    map_.FitStairsToFeet({{feet[0], 0.0}, {feet[1], swing_z_F_}});
+  }
   PlanRequest req;
   req.stance = stance;
   req.previous_step_length = previous_length_;

@@ -44,7 +44,88 @@ bool InsideWithMargin(const Polygon2& poly, const Eigen::Vector2d& p, double mar
   return poly.size() >= 3 && PointInPolygon(poly, p) && DistanceToBoundary(poly, p) >= margin;
 }
 
+// The riser of staircase t at which staircase view a begins (from a tread, the near face of what is
+// seen is the next riser), and the distance between the midpoints of the two faces.
+struct RiserMatch {
+  size_t k = 0;
+  double distance = std::numeric_limits<double>::infinity();
+};
+RiserMatch MatchRiser(const Obstacle& t, const Obstacle& a) {
+  const Eigen::Vector2d ut(std::cos(t.pose.yaw), std::sin(t.pose.yaw));
+  const Eigen::Vector2d near_a = a.pose.p() - 0.5 * a.length * Eigen::Vector2d(std::cos(a.pose.yaw), std::sin(a.pose.yaw));
+  RiserMatch m;
+  double x = -0.5 * t.length;
+  for (size_t k = 0; k < std::max<size_t>(1, t.steps.size()); ++k) {
+    const double d = (t.pose.p() + x * ut - near_a).norm();
+    if (d < m.distance) m = {k, d};
+    if (k < t.steps.size()) x += t.steps[k].depth;
+  }
+  return m;
+}
+
 }  // namespace
+
+void LocalMap::ReplaceTrack(const Obstacle& view, Obstacle* track) const {
+  const int id = track->id;
+  *track = view;
+  track->id = id;
+  track->sigma_pos = std::max(track->sigma_pos, options_.min_sigma_pos);
+  track->sigma_size = std::max(track->sigma_size, options_.min_sigma_size);
+  track->sigma_yaw = std::max(track->sigma_yaw, options_.min_sigma_yaw);
+}
+
+bool LocalMap::FuseStairs(const Obstacle& a, size_t k, Obstacle* track, TrackState* state) const {
+  Obstacle& t = *track;
+  TrackState& s = *state;
+  const size_t nt = t.steps.size(), na = a.steps.size();
+  const size_t common = std::min(na, nt > k ? nt - k : 0);
+  const double g = options_.face_gate + options_.gate_sigmas * std::hypot(t.sigma_size, a.sigma_size);
+  const double dyaw = WrapAngle(a.pose.yaw - t.pose.yaw);
+  bool agree = std::abs(dyaw) <= options_.face_yaw_gate + options_.gate_sigmas * std::hypot(t.sigma_yaw, a.sigma_yaw) &&
+               std::abs(a.width - t.width) <= options_.size_gate + options_.gate_sigmas * std::hypot(t.sigma_size, a.sigma_size);
+  for (size_t i = 0; i < common; ++i)
+    agree = agree && std::abs(a.steps[i].depth - t.steps[k + i].depth) <= g && std::abs(a.steps[i].rise - t.steps[k + i].rise) <= g;
+  if (!agree) {
+    // One odd view (a riser's top taken for the next riser's foot) does not change a settled profile;
+    // views that keep disagreeing with it from the first riser on do replace it.
+    if (k != 0) return false;
+    ++s.disagreements;
+    if (!((s.full_views < options_.settled_views && na >= nt) || s.disagreements >= options_.settled_views)) return false;
+    ReplaceTrack(a, &t);
+    s.full_views = 1, s.disagreements = 0;
+    return true;
+  }
+  // The track's first riser as this view places it: its near face less the treads before riser k.
+  const Eigen::Vector2d ut(std::cos(t.pose.yaw), std::sin(t.pose.yaw)), vt(-ut.y(), ut.x());
+  double before = 0.0;
+  for (size_t i = 0; i < k; ++i) before += t.steps[i].depth;
+  const Eigen::Vector2d near_t = t.pose.p() - 0.5 * t.length * ut;
+  const Eigen::Vector2d near_a =
+      a.pose.p() - 0.5 * a.length * Eigen::Vector2d(std::cos(a.pose.yaw), std::sin(a.pose.yaw)) - before * ut;
+  double s_pos = 0, s_yaw = 0, s_size = 0, s_step = 0;
+  const double along = Fuse(0.0, t.sigma_pos, (near_a - near_t).dot(ut), a.sigma_pos, &s_pos, options_.min_sigma_pos);
+  const double across = Fuse(0.0, t.sigma_pos, (a.pose.p() - t.pose.p()).dot(vt), a.sigma_pos, &s_pos, options_.min_sigma_pos);
+  if (k == 0) t.z = Fuse(t.z, t.sigma_pos, a.z, a.sigma_pos, &s_pos, options_.min_sigma_pos);
+  const double yaw = WrapAngle(t.pose.yaw + Fuse(0.0, t.sigma_yaw, dyaw, a.sigma_yaw, &s_yaw, options_.min_sigma_yaw));
+  for (size_t i = 0; i < common; ++i) {
+    StairStep& st = t.steps[k + i];
+    st.depth = Fuse(st.depth, t.sigma_size, a.steps[i].depth, a.sigma_size, &s_step, options_.min_sigma_size);
+    st.rise = Fuse(st.rise, t.sigma_size, a.steps[i].rise, a.sigma_size, &s_step, options_.min_sigma_size);
+  }
+  // Steps beyond the track's last one: the staircase seen farther up than before.
+  for (size_t i = common; i < na; ++i) t.steps.push_back(a.steps[i]);
+  t.width = Fuse(t.width, t.sigma_size, a.width, a.sigma_size, &s_size, options_.min_sigma_size);
+  t.length = t.height = 0.0;
+  for (const auto& st : t.steps) t.length += st.depth, t.height += st.rise;
+  const Eigen::Vector2d near = near_t + along * ut + across * vt;
+  t.pose.yaw = yaw;
+  const Eigen::Vector2d u(std::cos(yaw), std::sin(yaw));
+  t.pose.x = near.x() + 0.5 * t.length * u.x(), t.pose.y = near.y() + 0.5 * t.length * u.y();
+  t.sigma_pos = s_pos, t.sigma_yaw = s_yaw, t.sigma_size = s_size;
+  ++s.full_views;
+  s.disagreements = 0;
+  return true;
+}
 
 bool LocalMap::FuseNearFace(const Obstacle& a, Obstacle* track) const {
   Obstacle& t = *track;
@@ -66,6 +147,11 @@ bool LocalMap::FuseNearFace(const Obstacle& a, Obstacle* track) const {
     while (i < t.steps.size() && x <= r.x()) x += t.steps[i++].depth;
     if (x <= r.x() || x >= 0.5 * t.length) return false;  // on the top landing
     k = 1, face = -x;
+  } else if (t.cls == ObstacleClass::kStairs) {
+    // Beside a staircase or behind it: a partial view shows a riser or a tread from the side, whose
+    // outline says nothing of the side face (such views had pushed a staircase 10 cm sideways while the
+    // robot stood beside it, and a foot set down by its side landed on a tread).
+    return false;
   } else if (normals[k].dot(to_robot) <= half_t[k]) {
     return false;  // the robot stands on it
   }
@@ -104,6 +190,8 @@ std::string MapOptions::Validate() const {
   if (misses_to_remove < 1) return "map: misses_to_remove must be >= 1";
   if (settled_views < 1) return "map: settled_views must be >= 1";
   if (!(view_margin >= 0) || !std::isfinite(view_margin)) return "map: view_margin must be >= 0 m";
+  if (!(max_fit >= 0) || !std::isfinite(max_fit)) return "map: max_fit must be >= 0 m";
+  if (!(stand_z_tolerance >= 0) || !std::isfinite(stand_z_tolerance)) return "map: stand_z_tolerance must be >= 0 m";
   for (double v : {odometry_sigma_per_m, odometry_sigma_yaw_per_rad, odometry_sigma_yaw_per_m})
     if (!(v >= 0) || !std::isfinite(v)) return "map: odometry sigmas must be finite and >= 0";
   for (double v : {min_sigma_pos, min_sigma_size, min_sigma_yaw})
@@ -147,6 +235,7 @@ MapUpdateStats LocalMap::Update(const MapObservation& obs) {
     // Nearest compatible, still unmatched track inside the gate.
     int best = -1;
     bool best_on_stairs = false;
+    int best_riser = -1;  // staircases: the track's riser at which the view begins
     double best_d = std::numeric_limits<double>::infinity();
     const Polygon2 of = Footprint(o);
     for (size_t i = 0; i < obstacles_.size(); ++i) {
@@ -163,10 +252,20 @@ MapUpdateStats LocalMap::Update(const MapObservation& obs) {
                                return NearPolygon(tf, c, options_.match_distance);
                              });
       const bool piece = on_stairs || (!o.fully_visible && t.fully_visible && NearPolygon(tf, o.pose.p(), options_.match_distance));
+      const double gate = options_.match_distance + options_.gate_sigmas * std::hypot(t.sigma_pos, o.sigma_pos);
+      if (t.cls == ObstacleClass::kStairs && o.cls == ObstacleClass::kStairs && t.fully_visible && o.fully_visible) {
+        // Two full views of staircases: one is of the other when it begins at one of its risers (its
+        // extent depends on how many steps were in view, its first riser does not).
+        const RiserMatch r = MatchRiser(t, o);
+        if (r.distance < gate && r.distance < best_d)
+          best_d = r.distance, best = static_cast<int>(i), best_on_stairs = false, best_riser = static_cast<int>(r.k);
+        else if (on_stairs && best < 0)
+          best = static_cast<int>(i), best_on_stairs = true;
+        continue;
+      }
       if (!piece && (matched[i] || !Compatible(t.cls, o.cls))) continue;
       const double d = (t.pose.p() - o.pose.p()).norm();
-      const double gate = options_.match_distance + options_.gate_sigmas * std::hypot(t.sigma_pos, o.sigma_pos);
-      if ((piece || d < gate) && d < best_d) best_d = d, best = static_cast<int>(i), best_on_stairs = on_stairs;
+      if ((piece || d < gate) && d < best_d) best_d = d, best = static_cast<int>(i), best_on_stairs = on_stairs, best_riser = -1;
     }
     const auto cls_index = static_cast<size_t>(o.cls);
     const double vote = 1.0 / std::max(o.sigma_pos * o.sigma_pos, 1e-12);
@@ -203,6 +302,16 @@ MapUpdateStats LocalMap::Update(const MapObservation& obs) {
       if (std::abs(dyaw) > kPi / 2) a.pose.yaw = WrapAngle(a.pose.yaw + kPi);
       dyaw = WrapAngle(a.pose.yaw - t.pose.yaw);
     }
+    if (best_riser >= 0) {
+      if (FuseStairs(a, static_cast<size_t>(best_riser), &t, &s)) {
+        s.class_weight[cls_index] += vote;
+        if (!a.source_id.empty()) t.source_id = a.source_id;
+      } else {
+        --stats.fused;
+        ++stats.confirmed;
+      }
+      continue;
+    }
     if (best_on_stairs && a.fully_visible) {
       --stats.fused;  // a fully seen "box" on a settled staircase: it confirms the track, nothing more
       ++stats.confirmed;
@@ -225,12 +334,7 @@ MapUpdateStats LocalMap::Update(const MapObservation& obs) {
         // fuller view replaces a sliver.
         if (s.full_views < options_.settled_views && a.length * a.width > t.length * t.width) {
           s.full_views = 1;
-          const int id = t.id;
-          t = a;
-          t.id = id;
-          t.sigma_pos = std::max(t.sigma_pos, options_.min_sigma_pos);
-          t.sigma_size = std::max(t.sigma_size, options_.min_sigma_size);
-          t.sigma_yaw = std::max(t.sigma_yaw, options_.min_sigma_yaw);
+          ReplaceTrack(a, &t);
         }
         --stats.fused;
         ++stats.confirmed;
@@ -349,6 +453,81 @@ std::vector<int> LocalMap::RemovePartialUnder(const std::vector<Polygon2>& soles
   obstacles_ = std::move(kept);
   state_ = std::move(kept_state);
   return removed;
+}
+
+std::vector<int> LocalMap::FitStairsToFeet(const std::vector<Sole>& soles) {
+  constexpr double kClear = 0.001;  // m, beyond the sole, so that it stands inside the tread
+  std::vector<int> changed;
+  for (Obstacle& t : obstacles_) {
+    if (t.cls != ObstacleClass::kStairs || t.steps.empty()) continue;
+    bool moved = false;
+    for (const Sole& sole : soles) {
+      const Eigen::Vector2d u(std::cos(t.pose.yaw), std::sin(t.pose.yaw)), v(-u.y(), u.x());
+      double s0 = 1e300, s1 = -1e300, lateral = 0.0;
+      for (const auto& c : sole.outline) {
+        const Eigen::Vector2d r = c - t.pose.p();
+        s0 = std::min(s0, r.dot(u)), s1 = std::max(s1, r.dot(u));
+        lateral = std::max(lateral, std::abs(r.dot(v)));
+      }
+      // Only a sole wholly within the staircase's width: one beside it, or across its side, tells
+      // nothing of its risers.
+      if (sole.outline.empty() || lateral >= 0.5 * t.width) continue;
+      // Riser k at x_k (k = 0 the first, n the far end); the surface under tread k at z_k.
+      const size_t n = t.steps.size();
+      double x = -0.5 * t.length, z = t.z;
+      size_t k = 0;
+      bool on_floor = std::abs(sole.z - z) <= options_.stand_z_tolerance;
+      double x_k = x;
+      for (size_t i = 0; i < n && !on_floor; ++i) {
+        z += t.steps[i].rise;
+        if (std::abs(sole.z - z) <= options_.stand_z_tolerance) {
+          k = i, x_k = x;
+          break;
+        }
+        x += t.steps[i].depth;
+        if (i + 1 == n) k = n;  // on no tread
+      }
+      if (k == n) continue;
+      if (!on_floor) {
+        // The tread is as high as the sole on it; the treads above it keep their heights.
+        const double dz = sole.z - z;
+        t.steps[k].rise += dz;
+        if (k + 1 < n) t.steps[k + 1].rise -= dz;
+        else t.height += dz;
+        moved = moved || dz != 0.0;
+      }
+      if (on_floor) {
+        // In front of the first riser: the staircase begins beyond the toe.
+        const double d = s1 + kClear - (-0.5 * t.length);
+        if (d > 0 && d <= options_.max_fit && s0 < -0.5 * t.length) {
+          t.pose.x += d * u.x(), t.pose.y += d * u.y();
+          moved = true;
+        }
+        continue;
+      }
+      const double x_next = x_k + t.steps[k].depth;
+      if (const double d = s1 + kClear - x_next; d > 0 && d <= options_.max_fit) {
+        // The next riser lies beyond the toe: tread k is deeper, what is above it farther.
+        t.steps[k].depth += d;
+        t.length += d;
+        t.pose.x += 0.5 * d * u.x(), t.pose.y += 0.5 * d * u.y();
+        moved = true;
+      }
+      if (const double d = x_k - (s0 - kClear); d > 0 && d <= options_.max_fit) {
+        // Riser k lies behind the heel: tread k begins earlier, the tread below it is shallower.
+        t.steps[k].depth += d;
+        if (k > 0) {
+          t.steps[k - 1].depth -= d;
+        } else {
+          t.length += d;
+          t.pose.x -= 0.5 * d * u.x(), t.pose.y -= 0.5 * d * u.y();
+        }
+        moved = true;
+      }
+    }
+    if (moved) changed.push_back(t.id);
+  }
+  return changed;
 }
 
 void LocalMap::MoveToNextFoot(const Odometry& odometry) {

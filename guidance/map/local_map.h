@@ -12,7 +12,8 @@ namespace guidance {
 
 struct MapOptions {
   // Association: an observation belongs to a track when their base centres are closer than this plus
-  // gate_sigmas times the combined position uncertainty (m), and their classes are compatible.
+  // gate_sigmas times the combined position uncertainty (m), and their classes are compatible. Full
+  // views of staircases are matched by their first riser against the track's risers instead.
   double match_distance = 0.25;  // m
   double gate_sigmas = 3.0;      // 1
   // Two full views of one obstacle agree in size within this plus gate_sigmas times their combined size
@@ -25,6 +26,8 @@ struct MapOptions {
   // A partial view of a fully seen track moves the track's face towards the robot onto the face it
   // saw when the two lie within this plus gate_sigmas times their position uncertainty (m), and their
   // yaws within face_yaw_gate plus gate_sigmas times their yaw uncertainty.
+  // Staircases: the steps of two full views agree in depth and rise within face_gate plus gate_sigmas
+  // times their size uncertainty; settled_views successive disagreeing views replace the profile.
   double face_gate = 0.05;       // m
   double face_yaw_gate = 0.05;   // rad
   // Beyond the gate, a box's (not a staircase's) partial view this many times sharper in position than
@@ -36,6 +39,10 @@ struct MapOptions {
   // steady phase holds (about 7): a dropout of perception over a step does not erase a staircase.
   int misses_to_remove = 8;
   double view_margin = 0.05;     // m, tolerance for the visible region's edge
+  // FitStairsToFeet: a riser under a sole moves by at most max_fit; a sole stands on a tread when its
+  // height is within stand_z_tolerance of the tread's.
+  double max_fit = 0.03;            // m
+  double stand_z_tolerance = 0.02;  // m
   // Uncertainty growth per step by odometry noise (seed 000 section 2, dead reckoning).
   double odometry_sigma_per_m = 0.01;        // m of position sigma per m travelled
   double odometry_sigma_yaw_per_rad = 0.02;  // rad of yaw sigma per rad turned
@@ -84,12 +91,25 @@ class LocalMap {
   // was taken for an obstacle's piece is floor. Fully seen and other tracks stay. Returns their ids.
   std::vector<int> RemovePartialUnder(const std::vector<Polygon2>& soles);
 
+  // A sole standing on a staircase's tread k (its height within stand_z_tolerance of the tread's) lies
+  // between risers k and k+1, a sole on the floor in front of the first: the feet are where they are,
+  // so a riser mapped under a heel or a toe by up to max_fit (m) was measured wrong and moves clear of
+  // the sole (the tread's depth changes, not the risers elsewhere), and the tread's height becomes the
+  // sole's (the tread above keeps its own). Returns the ids changed.
+  struct Sole {
+    Polygon2 outline;  // S_F
+    double z = 0.0;    // m, height of the surface it stands on, S_F
+  };
+  std::vector<int> FitStairsToFeet(const std::vector<Sole>& soles);
+
   const std::vector<Obstacle>& obstacles() const { return obstacles_; }
   const Polygon2& boundary() const { return boundary_F_; }
   const MapOptions& options() const { return options_; }
   void Clear();
 
  private:
+  // The track becomes the view: its id stays, its sigmas are at least the minimum ones.
+  void ReplaceTrack(const Obstacle& view, Obstacle* track) const;
   // Fuses a partial view's near face and yaw into a full track; false when they do not agree.
   bool FuseNearFace(const Obstacle& partial, Obstacle* track) const;
 
@@ -97,7 +117,11 @@ class LocalMap {
     int misses = 0;
     double class_weight[3] = {0, 0, 0};  // inverse-variance votes per ObstacleClass
     int full_views = 0;                  // full views fused into the size
+    int disagreements = 0;               // staircases: successive full views at odds with the profile
   };
+  // Fuses a full view of a staircase that begins at the track's riser k: the steps both saw, steps
+  // beyond the track's last, the first riser's place. False when they disagree (the view only confirms).
+  bool FuseStairs(const Obstacle& view, size_t k, Obstacle* track, TrackState* state) const;
   MapOptions options_;
   std::vector<Obstacle> obstacles_;
   std::vector<TrackState> state_;  // parallel to obstacles_

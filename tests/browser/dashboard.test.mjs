@@ -130,9 +130,14 @@ async function obstaclePixels(list, minDistance) {
   const box = await page.locator('.scene3d-canvas').boundingBox();
   const clip = { x: Math.floor(box.x), y: Math.floor(box.y), width: Math.floor(box.width), height: Math.floor(box.height) };
   const px = await screenshotPixels(page, clip, [...pts.map(([x, y]) => [x, y]), ...floorPts]);
-  const floor = px.slice(pts.length);
+  // The walking robot may cover one control point at the instant of the screenshot: the floor is the
+  // colour most of them agree on, and all but one must.
+  const sampled = px.slice(pts.length);
+  const agreeing = (f) => sampled.filter((g) => colourDistance(f, g) < 30);
+  const reference = sampled.reduce((best, f) => (agreeing(f).length > agreeing(best).length ? f : best), sampled[0]);
+  const floor = agreeing(reference);
   const background = [0xdf, 0xe5, 0xec];
-  for (const f of floor) assert.ok(colourDistance(f, floor[0]) < 30, `floor control points agree: ${f} vs ${floor[0]}`);
+  assert.ok(floor.length >= Math.max(1, sampled.length - 1), `floor control points agree: ${sampled.map(String).join(' | ')}`);
   const seen = new Map();
   px.slice(0, pts.length).forEach((c, i) => {
     const d = Math.min(...floor.map((f) => colourDistance(c, f)));

@@ -378,6 +378,140 @@ TEST(LocalMap, ASettledStaircaseGoesOnlyWhenSeenAsFloor) {
   EXPECT_EQ(map.Update(gone).removed, 1);
 }
 
+// A staircase first seen two steps high, then whole (its landing came into view): one track that gains
+// the third step, its first riser where it was. (The views' centres lie 0.3 m apart: matched by centre,
+// the whole view had become a second staircase beside a two-step one the planner climbed.)
+TEST(LocalMap, AStaircaseSeenFartherUpGainsItsSteps) {
+  LocalMap map;
+  const Polygon2 visible = Rect(0.1, 4, -1.5, 1.5);
+  Obstacle two = ThreeStepStairs();
+  two.steps.pop_back();
+  two.length = 0.6, two.height = 0.12, two.pose.x = 1.3;
+  Settle(map, two, visible);
+  MapObservation whole;
+  whole.visible_F = visible;
+  whole.obstacles = {ThreeStepStairs()};
+  const MapUpdateStats s = map.Update(whole);
+  EXPECT_EQ(s.added, 0);
+  EXPECT_EQ(s.fused, 1);
+  ASSERT_EQ(map.obstacles().size(), 1u);
+  const Obstacle& t = map.obstacles()[0];
+  ASSERT_EQ(t.steps.size(), 3u);
+  EXPECT_NEAR(t.steps[2].depth, 0.6, 1e-9);
+  EXPECT_NEAR(t.length, 1.2, 1e-9);
+  EXPECT_NEAR(t.height, 0.18, 1e-9);
+  EXPECT_NEAR(t.pose.x - 0.5 * t.length, 1.0, 1e-9);  // the first riser
+}
+
+// The views of a settled staircase that agree with its steps refine them, a smaller one (two of the
+// three steps) as well as a whole one; one odd view (a riser's top taken for the next riser's foot) is
+// ignored; views that keep disagreeing from the first riser on replace the profile.
+TEST(LocalMap, AStaircaseProfileFollowsTheViewsThatAgree) {
+  LocalMap map;
+  const Polygon2 visible = Rect(0.1, 4, -1.5, 1.5);
+  Settle(map, ThreeStepStairs(), visible);
+  MapObservation view;
+  view.visible_F = visible;
+  Obstacle odd = ThreeStepStairs();
+  odd.steps = {{0.45, 0.06}, {0.15, 0.06}, {0.6, 0.06}};
+  view.obstacles = {odd};
+  EXPECT_EQ(map.Update(view).confirmed, 1);
+  EXPECT_NEAR(map.obstacles()[0].steps[0].depth, 0.3, 1e-9);
+  EXPECT_NEAR(map.obstacles()[0].steps[1].depth, 0.3, 1e-9);
+
+  Obstacle two = ThreeStepStairs();
+  two.steps = {{0.32, 0.06}, {0.28, 0.06}};
+  two.length = 0.6, two.height = 0.12, two.pose.x = 1.3;
+  view.obstacles = {two};
+  const double before = map.obstacles()[0].steps[0].depth;
+  EXPECT_EQ(map.Update(view).fused, 1);
+  ASSERT_EQ(map.obstacles().size(), 1u);
+  const Obstacle& t = map.obstacles()[0];
+  EXPECT_GT(t.steps[0].depth, before + 0.001);
+  EXPECT_LT(t.steps[0].depth, 0.32);
+  EXPECT_NEAR(t.length, t.steps[0].depth + t.steps[1].depth + t.steps[2].depth, 1e-12);
+  ASSERT_EQ(t.steps.size(), 3u);
+
+  Obstacle other = ThreeStepStairs();
+  other.steps = {{0.42, 0.06}, {0.18, 0.06}, {0.6, 0.06}};
+  view.obstacles = {other};
+  for (int i = 0; i < map.options().settled_views - 1; ++i) map.Update(view);
+  EXPECT_LT(map.obstacles()[0].steps[0].depth, 0.33);
+  map.Update(view);
+  ASSERT_EQ(map.obstacles().size(), 1u);
+  EXPECT_NEAR(map.obstacles()[0].steps[0].depth, 0.42, 1e-9);
+  EXPECT_NEAR(map.obstacles()[0].steps[1].depth, 0.18, 1e-9);
+}
+
+// The feet are where they are: a riser mapped a little under a sole moves clear of it, the tread a sole
+// stands on is as high as the sole; a contradiction beyond max_fit, or a sole beside the staircase,
+// changes nothing. (A tread mapped 5 mm higher than the foot on it had stopped a robot on the stairs:
+// "the current foot stands inside the staircase".)
+TEST(LocalMap, AStaircaseFitsTheFeetStandingOnIt) {
+  const Polygon2 visible = Rect(0.1, 4, -1.5, 1.5);
+  auto sole = [](double x, double y) { return RectangleCorners({x, y}, 0.0, 0.22, 0.12); };
+  {
+    LocalMap map;
+    Settle(map, ThreeStepStairs(), visible);  // risers at 1.0, 1.3, 1.6; far end 2.2
+    // On tread 1, 5 mm lower than mapped, its toe 1 cm over riser 2.
+    EXPECT_EQ(map.FitStairsToFeet({{sole(1.2, 0.0), 0.055}}).size(), 1u);
+    const Obstacle& t = map.obstacles()[0];
+    EXPECT_NEAR(t.steps[0].depth, 0.3 + 0.011, 1e-9);
+    EXPECT_NEAR(t.pose.x - 0.5 * t.length, 1.0, 1e-9);  // the first riser stays
+    EXPECT_NEAR(t.steps[0].rise, 0.055, 1e-9);
+    EXPECT_NEAR(t.steps[0].rise + t.steps[1].rise, 0.12, 1e-9);  // tread 2 keeps its height
+    EXPECT_NEAR(t.length, 1.211, 1e-9);
+  }
+  {
+    LocalMap map;
+    Settle(map, ThreeStepStairs(), visible);
+    // On tread 2, its heel 1 cm behind riser 2: that riser is nearer, tread 1 shallower.
+    map.FitStairsToFeet({{sole(1.4, 0.0), 0.12}});
+    const Obstacle& t = map.obstacles()[0];
+    EXPECT_NEAR(t.steps[0].depth, 0.3 - 0.011, 1e-9);
+    EXPECT_NEAR(t.steps[1].depth, 0.3 + 0.011, 1e-9);
+    EXPECT_NEAR(t.length, 1.2, 1e-9);
+  }
+  {
+    LocalMap map;
+    Settle(map, ThreeStepStairs(), visible);
+    // On the floor, its toe 1 cm over the first riser: the staircase begins beyond it.
+    map.FitStairsToFeet({{sole(0.9, 0.0), 0.0}});
+    EXPECT_NEAR(map.obstacles()[0].pose.x - 0.5 * map.obstacles()[0].length, 1.011, 1e-9);
+  }
+  {
+    LocalMap map;
+    Settle(map, ThreeStepStairs(), visible);
+    const Obstacle before = map.obstacles()[0];
+    EXPECT_TRUE(map.FitStairsToFeet({{sole(1.24, 0.0), 0.06}}).empty());  // 5 cm over riser 2
+    EXPECT_TRUE(map.FitStairsToFeet({{sole(0.9, 1.0), 0.0}}).empty());    // beside the staircase
+    EXPECT_EQ(map.obstacles()[0].pose.x, before.pose.x);
+    EXPECT_EQ(map.obstacles()[0].steps[0].depth, before.steps[0].depth);
+  }
+}
+
+// Beside a staircase a partial view shows a riser or a tread from the side: it confirms the staircase
+// and moves none of its faces (such views had pushed one 10 cm sideways under a robot walking by it).
+TEST(LocalMap, BesideAStaircaseAPartialViewMovesNothing) {
+  LocalMap map;
+  Obstacle stairs = ThreeStepStairs();
+  stairs.pose.y = 0.9;  // the robot (the origin) beside it, 0.4 m from its side face
+  const Polygon2 visible = Rect(-1, 3, -1.5, 2.5);
+  Settle(map, stairs, visible);
+  const Obstacle before = map.obstacles()[0];
+  Obstacle piece = Obs(1.15, 0.45, 0.0, 0.002);  // tread 1's side edge seen as a thin box, 4 cm nearer
+  piece.length = 0.3, piece.width = 0.02, piece.height = 0.06, piece.fully_visible = false;
+  MapObservation side;
+  side.visible_F = visible;
+  side.obstacles = {piece};
+  const MapUpdateStats s = map.Update(side);
+  EXPECT_EQ(s.added, 0);
+  EXPECT_EQ(s.confirmed, 1);
+  ASSERT_EQ(map.obstacles().size(), 1u);
+  EXPECT_EQ(map.obstacles()[0].pose.y, before.pose.y);
+  EXPECT_EQ(map.obstacles()[0].pose.x, before.pose.x);
+}
+
 // A track seen but not measured (confirmed_ids): kept, and nothing of it changes, its uncertainty least
 // of all (copies of a track fused into it had made it look ever surer while the robot stood).
 TEST(LocalMap, ConfirmedTracksStayAsTheyAre) {

@@ -165,6 +165,16 @@ TEST(Planner, BartBlockedByHighBoxAndGoesOnWhenRemoved) {
   EXPECT_EQ(w.results.back().status, PlanResult::Status::kNominal);
 }
 
+// Plans and takes one step at a time until the feet's midpoint is within 0.15 m of the goal.
+void WalkToGoal(Walker& w, int max_cycles) {
+  for (int i = 0; i < max_cycles; ++i) {
+    if ((w.Midpoint() - *w.goal_W).norm() <= 0.15) break;
+    ASSERT_TRUE(w.Step()) << "cycle " << i << ": " << Name(w.results.back().status) << " "
+                          << w.results.back().refusal.detail << w.failure;
+  }
+  EXPECT_LE((w.Midpoint() - *w.goal_W).norm(), 0.15);
+}
+
 TEST(Planner, JohnnieStepsOverBarrierClosedLoop) {
   Walker w{Johnnie()};
   const double x0 = 1.6;
@@ -173,12 +183,7 @@ TEST(Planner, JohnnieStepsOverBarrierClosedLoop) {
   w.area_W = Rect(-1, 5, -1.5, 1.5);
   w.last_length = 0.0;
   w.Init();
-  for (int i = 0; i < 30; ++i) {
-    if ((w.Midpoint() - *w.goal_W).norm() <= 0.15) break;
-    ASSERT_TRUE(w.Step()) << "cycle " << i << ": " << Name(w.results.back().status) << " "
-                          << w.results.back().refusal.detail << w.failure;
-  }
-  EXPECT_LE((w.Midpoint() - *w.goal_W).norm(), 0.15);
+  ASSERT_NO_FATAL_FAILURE(WalkToGoal(w, 30));
   bool strode = false;
   for (size_t i = 2; i < w.executed_W.size(); ++i)
     strode = strode || (w.executed_W[i].pose.x - 0.11 > x0 + 0.04 && w.executed_W[i - 2].pose.x + 0.11 < x0);
@@ -236,12 +241,7 @@ TEST(Planner, JohnnieClimbsThreeStepStaircaseClosedLoop) {
   w.goal_W = Eigen::Vector2d(1.2 + 0.6 + 0.3, 0.1);
   w.area_W = Rect(-1, 3.0, -1.5, 1.5);
   w.Init();
-  for (int i = 0; i < 30; ++i) {
-    if ((w.Midpoint() - *w.goal_W).norm() <= 0.15) break;
-    ASSERT_TRUE(w.Step()) << "cycle " << i << ": " << Name(w.results.back().status) << " "
-                          << w.results.back().refusal.detail << w.failure;
-  }
-  EXPECT_LE((w.Midpoint() - *w.goal_W).norm(), 0.15);
+  ASSERT_NO_FATAL_FAILURE(WalkToGoal(w, 30));
   EXPECT_NEAR(w.stance_z, 0.18, 1e-9);
   EXPECT_NEAR(w.swing_z, 0.18, 1e-9);
   // Every rise it made was one tread (0.06) or none.
@@ -254,6 +254,22 @@ TEST(Planner, JohnnieClimbsThreeStepStaircaseClosedLoop) {
     prev = s.z;
   }
   EXPECT_TRUE(on_tread[2]);
+}
+
+// A generated scene's staircase: two shallow steps and a high one to a deep landing (0.05, 0.06, then
+// 0.11 m); on the second tread a foot has 0.026 m to spare between the margins, less when turned. The
+// robot comes at it turned by 15 deg, with the node budget the headless runs plan under.
+TEST(Planner, JohnnieClimbsStairsOfUnequalRisesUnderANodeBudgetClosedLoop) {
+  Walker w{Johnnie()};
+  w.options.max_nodes = 4000;
+  const Pose2 turned{0.0, 0.0, 0.27};
+  w.world = {Stairs(5, 1.2, 0.0, 1.38, {{0.314, 0.050}, {0.306, 0.061}, {0.849, 0.108}})};
+  w.world[0].pose = turned.Compose(w.world[0].pose);
+  w.goal_W = turned.Apply(Eigen::Vector2d(1.2 + 0.314 + 0.306 + 0.4, 0.0));
+  w.area_W = Rect(-1, 3.5, -1.7, 1.7);
+  w.Init();
+  ASSERT_NO_FATAL_FAILURE(WalkToGoal(w, 30));
+  EXPECT_NEAR(w.stance_z, 0.219, 1e-9);
 }
 
 // The previous plan, continued after its first step, is the incumbent: with the budget spent at once

@@ -305,13 +305,20 @@ TEST_F(ServerTest, WebSocketHelloStateImagesSubscribeAndErrors) {
   EXPECT_EQ(hello["camera"]["width"], 640);
   EXPECT_EQ(hello["images"], "left");
   // Default subscription "left": states and left images, no right images.
+  // States come at the camera's 25 frames per simulated second, at most 30 per wall second; a loaded
+  // machine runs the simulation slower than --speed, so the count is judged against both clocks.
   int states = 0, left = 0, right = 0;
+  double t_first = -1, t_last = -1;
   const auto t0 = std::chrono::steady_clock::now();
   while (std::chrono::steady_clock::now() - t0 < 2s) {
     auto m = ws.Read(1s);
     ASSERT_TRUE(m);
     if (m->text) {
-      states += json::parse(m->data)["type"] == "state";
+      const json state = json::parse(m->data);
+      if (state["type"] != "state") continue;
+      ++states;
+      t_last = state["t"].get<double>();
+      if (t_first < 0) t_first = t_last;
     } else {
       const auto h = server::DecodeImageFrameHeader(m->data);
       ASSERT_TRUE(h);
@@ -322,8 +329,11 @@ TEST_F(ServerTest, WebSocketHelloStateImagesSubscribeAndErrors) {
       (h->camera == "left" ? left : right)++;
     }
   }
-  EXPECT_GT(states, 20);   // about 25/s at --speed 1 ... 30/s cap
-  EXPECT_LE(states, 62);   // at most 30 a second (+1 for the first)
+  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double sim_s = t_last - t_first;
+  EXPECT_GT(sim_s, 0.3);                                          // the simulation runs
+  EXPECT_GE(states, 0.5 * std::min(25 * sim_s, 30 * wall_s));    // frames made, or the cap
+  EXPECT_LE(states, 30 * wall_s + 2);                             // at most 30 a second (+1 for the first)
   EXPECT_GT(left, 5);
   EXPECT_EQ(right, 0);
   ASSERT_TRUE(ws.Write(R"({"type": "subscribe", "images": "both"})"));
