@@ -147,10 +147,11 @@ bool LocalMap::FuseNearFace(const Obstacle& a, Obstacle* track) const {
     while (i < t.steps.size() && x <= r.x()) x += t.steps[i++].depth;
     if (x <= r.x() || x >= 0.5 * t.length) return false;  // on the top landing
     k = 1, face = -x;
-  } else if (t.cls == ObstacleClass::kStairs) {
-    // Beside a staircase or behind it: a partial view shows a riser or a tread from the side, whose
-    // outline says nothing of the side face (such views had pushed a staircase 10 cm sideways while the
-    // robot stood beside it, and a foot set down by its side landed on a tread).
+  } else if (t.cls == ObstacleClass::kStairs && k != 1) {
+    // A side or the back of a staircase toward the robot: a partial view shows a riser or a tread from
+    // the side, whose outline says nothing of that face (such views had pushed a staircase 10 cm
+    // sideways while the robot stood beside it, and a foot set down by its side landed on a tread).
+    // Its first riser, seen at an angle from in front, is refined as any near face.
     return false;
   } else if (normals[k].dot(to_robot) <= half_t[k]) {
     return false;  // the robot stands on it

@@ -495,11 +495,11 @@ TEST(LocalMap, AStaircaseFitsTheFeetStandingOnIt) {
 TEST(LocalMap, BesideAStaircaseAPartialViewMovesNothing) {
   LocalMap map;
   Obstacle stairs = ThreeStepStairs();
-  stairs.pose.y = 0.9;  // the robot (the origin) beside it, 0.4 m from its side face
+  stairs.pose.x = 0.4, stairs.pose.y = 0.9;  // the robot (the origin) beside it, 0.4 m from its side face
   const Polygon2 visible = Rect(-1, 3, -1.5, 2.5);
   Settle(map, stairs, visible);
   const Obstacle before = map.obstacles()[0];
-  Obstacle piece = Obs(1.15, 0.45, 0.0, 0.002);  // tread 1's side edge seen as a thin box, 4 cm nearer
+  Obstacle piece = Obs(-0.05, 0.45, 0.0, 0.002);  // tread 1's side edge seen as a thin box, 4 cm nearer
   piece.length = 0.3, piece.width = 0.02, piece.height = 0.06, piece.fully_visible = false;
   MapObservation side;
   side.visible_F = visible;
@@ -510,6 +510,18 @@ TEST(LocalMap, BesideAStaircaseAPartialViewMovesNothing) {
   ASSERT_EQ(map.obstacles().size(), 1u);
   EXPECT_EQ(map.obstacles()[0].pose.y, before.pose.y);
   EXPECT_EQ(map.obstacles()[0].pose.x, before.pose.x);
+
+  // Seen at an angle from in front, its first riser is the near face and is refined as ever (without
+  // it the shipped scenario's seed 5 walked into a first riser mapped 1 cm too far).
+  LocalMap front;
+  stairs.pose.x = 1.6;  // the first riser at 1.0, the robot 1 m before it and 0.9 m to the side
+  Settle(front, stairs, visible);
+  const double x_before = front.obstacles()[0].pose.x;
+  Obstacle riser = Obs(1.0 - 0.01 + 0.15, 0.9, 0.0, 0.002);  // tread 1 seen as a wall, 1 cm nearer
+  riser.length = 0.3, riser.width = 1.0, riser.height = 0.9, riser.fully_visible = false;
+  side.obstacles = {riser};
+  front.Update(side);
+  EXPECT_LT(front.obstacles()[0].pose.x, x_before - 0.005);
 }
 
 // A track seen but not measured (confirmed_ids): kept, and nothing of it changes, its uncertainty least
