@@ -44,6 +44,11 @@ bool InsideWithMargin(const Polygon2& poly, const Eigen::Vector2d& p, double mar
   return poly.size() >= 3 && PointInPolygon(poly, p) && DistanceToBoundary(poly, p) >= margin;
 }
 
+// The midpoint of an obstacle's face across its x at the low end (a staircase's first riser).
+Eigen::Vector2d FirstRiser(const Obstacle& o) {
+  return o.pose.p() - 0.5 * o.length * Eigen::Vector2d(std::cos(o.pose.yaw), std::sin(o.pose.yaw));
+}
+
 // The riser of staircase t at which staircase view a begins (from a tread, the near face of what is
 // seen is the next riser), and the distance between the midpoints of the two faces.
 struct RiserMatch {
@@ -52,11 +57,11 @@ struct RiserMatch {
 };
 RiserMatch MatchRiser(const Obstacle& t, const Obstacle& a) {
   const Eigen::Vector2d ut(std::cos(t.pose.yaw), std::sin(t.pose.yaw));
-  const Eigen::Vector2d near_a = a.pose.p() - 0.5 * a.length * Eigen::Vector2d(std::cos(a.pose.yaw), std::sin(a.pose.yaw));
+  const Eigen::Vector2d near_a = FirstRiser(a);
   RiserMatch m;
-  double x = -0.5 * t.length;
+  double x = 0.0;  // riser k's distance from the first
   for (size_t k = 0; k < std::max<size_t>(1, t.steps.size()); ++k) {
-    const double d = (t.pose.p() + x * ut - near_a).norm();
+    const double d = (FirstRiser(t) + x * ut - near_a).norm();
     if (d < m.distance) m = {k, d};
     if (k < t.steps.size()) x += t.steps[k].depth;
   }
@@ -99,9 +104,8 @@ bool LocalMap::FuseStairs(const Obstacle& a, size_t k, Obstacle* track, TrackSta
   const Eigen::Vector2d ut(std::cos(t.pose.yaw), std::sin(t.pose.yaw)), vt(-ut.y(), ut.x());
   double before = 0.0;
   for (size_t i = 0; i < k; ++i) before += t.steps[i].depth;
-  const Eigen::Vector2d near_t = t.pose.p() - 0.5 * t.length * ut;
-  const Eigen::Vector2d near_a =
-      a.pose.p() - 0.5 * a.length * Eigen::Vector2d(std::cos(a.pose.yaw), std::sin(a.pose.yaw)) - before * ut;
+  const Eigen::Vector2d near_t = FirstRiser(t);
+  const Eigen::Vector2d near_a = FirstRiser(a) - before * ut;
   double s_pos = 0, s_yaw = 0, s_size = 0, s_step = 0;
   const double along = Fuse(0.0, t.sigma_pos, (near_a - near_t).dot(ut), a.sigma_pos, &s_pos, options_.min_sigma_pos);
   const double across = Fuse(0.0, t.sigma_pos, (a.pose.p() - t.pose.p()).dot(vt), a.sigma_pos, &s_pos, options_.min_sigma_pos);
@@ -473,32 +477,8 @@ std::vector<int> LocalMap::FitStairsToFeet(const std::vector<Sole>& soles) {
       // Only a sole wholly within the staircase's width: one beside it, or across its side, tells
       // nothing of its risers.
       if (sole.outline.empty() || lateral >= 0.5 * t.width) continue;
-      // Riser k at x_k (k = 0 the first, n the far end); the surface under tread k at z_k.
-      const size_t n = t.steps.size();
-      double x = -0.5 * t.length, z = t.z;
-      size_t k = 0;
-      bool on_floor = std::abs(sole.z - z) <= options_.stand_z_tolerance;
-      double x_k = x;
-      for (size_t i = 0; i < n && !on_floor; ++i) {
-        z += t.steps[i].rise;
-        if (std::abs(sole.z - z) <= options_.stand_z_tolerance) {
-          k = i, x_k = x;
-          break;
-        }
-        x += t.steps[i].depth;
-        if (i + 1 == n) k = n;  // on no tread
-      }
-      if (k == n) continue;
-      if (!on_floor) {
-        // The tread is as high as the sole on it; the treads above it keep their heights.
-        const double dz = sole.z - z;
-        t.steps[k].rise += dz;
-        if (k + 1 < n) t.steps[k + 1].rise -= dz;
-        else t.height += dz;
-        moved = moved || dz != 0.0;
-      }
-      if (on_floor) {
-        // In front of the first riser: the staircase begins beyond the toe.
+      if (std::abs(sole.z - t.z) <= options_.stand_z_tolerance) {
+        // On the floor in front of the first riser: the staircase begins beyond the toe.
         const double d = s1 + kClear - (-0.5 * t.length);
         if (d > 0 && d <= options_.max_fit && s0 < -0.5 * t.length) {
           t.pose.x += d * u.x(), t.pose.y += d * u.y();
@@ -506,6 +486,21 @@ std::vector<int> LocalMap::FitStairsToFeet(const std::vector<Sole>& soles) {
         }
         continue;
       }
+      // The tread the sole stands on: k, from riser k at x_k, its top at z.
+      const size_t n = t.steps.size();
+      size_t k = 0;
+      double x_k = -0.5 * t.length, z = t.z + t.steps[0].rise;
+      while (k < n && std::abs(sole.z - z) > options_.stand_z_tolerance) {
+        x_k += t.steps[k].depth;
+        if (++k < n) z += t.steps[k].rise;
+      }
+      if (k == n) continue;  // on none of them
+      // The tread is as high as the sole on it; the treads above it keep their heights.
+      const double dz = sole.z - z;
+      t.steps[k].rise += dz;
+      if (k + 1 < n) t.steps[k + 1].rise -= dz;
+      else t.height += dz;
+      moved = moved || dz != 0.0;
       const double x_next = x_k + t.steps[k].depth;
       if (const double d = s1 + kClear - x_next; d > 0 && d <= options_.max_fit) {
         // The next riser lies beyond the toe: tread k is deeper, what is above it farther.
