@@ -24,3 +24,5 @@ foreach(name dashboard perf)
     RESOURCE_LOCK walkguide_browser
     TIMEOUT 1800)
 endforeach()
+# The frame rate is the page's alone on this machine: no other test beside it.
+set_tests_properties(browser_perf PROPERTIES RUN_SERIAL TRUE)

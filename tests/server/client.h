@@ -289,10 +289,11 @@ class WsClient {
       ws_.async_read(buffer_, [this](beast::error_code e, std::size_t) {
         read_ec_ = e;
         read_done_ = true;
-        read_pending_ = false;
       });
     }
+    // A read that completed while a write ran is consumed here, not lost to a new read.
     if (!RunFor(ioc_, read_done_, timeout)) return std::nullopt;  // the read stays pending
+    read_pending_ = false;
     if (read_ec_) {
       open_ = false;
       last_error_ = read_ec_;
@@ -322,6 +323,18 @@ class WsClient {
       done = true;
     });
     return RunFor(ioc_, done, std::chrono::seconds(5)) && !ec;
+  }
+  // Writes a message the server is expected to refuse, reading all the while so that its close frame
+  // is seen even when the server closes before the write has finished. Returns whether it closed.
+  bool WriteUntilClosed(const std::string& text, std::chrono::milliseconds timeout = std::chrono::seconds(10)) {
+    if (!open_) return false;
+    bool written = false;
+    ws_.text(true);
+    ws_.async_write(net::buffer(text), [&](beast::error_code, std::size_t) { written = true; });
+    const auto end = std::chrono::steady_clock::now() + timeout;
+    while (open_ && std::chrono::steady_clock::now() < end) Read(std::chrono::milliseconds(100));
+    RunFor(ioc_, written, std::chrono::seconds(1));
+    return !open_ && written;
   }
   websocket::close_reason close_reason() const { return ws_.reason(); }
   beast::error_code last_error() const { return last_error_; }

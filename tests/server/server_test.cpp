@@ -354,10 +354,8 @@ TEST_F(ServerTest, WebSocketHelloStateImagesSubscribeAndErrors) {
   }
   ASSERT_TRUE(ws.Write(R"({"type": "ping"})"));
   EXPECT_TRUE(ws.ReadType("pong"));
-  // A message over the limit closes with "too big".
-  ASSERT_TRUE(ws.Write(std::string(100000, 'x')));
-  for (int i = 0; i < 200 && ws.Read(1s);) ++i;
-  EXPECT_FALSE(ws.open());
+  // A message over the limit closes with "too big" (the server may close before the write is done).
+  EXPECT_TRUE(ws.WriteUntilClosed(std::string(100000, 'x')));
   EXPECT_EQ(ws.close_reason().code, walktest::websocket::close_code::too_big);
 }
 
