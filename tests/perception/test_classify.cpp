@@ -32,8 +32,7 @@ TEST_P(BoxYaw, ReconstructsPoseAndSize) {
   EXPECT_TRUE(obs.models[0].rectangular);
 }
 INSTANTIATE_TEST_SUITE_P(Yaw, BoxYaw, ::testing::Values(30.0, 60.0));
-// Does not hold yet (issue 3 open): at yaw 0 and y = 0.1 the footprint is 2.05 cm off (limit 1.5 cm).
-INSTANTIATE_TEST_SUITE_P(DISABLED_Yaw0, BoxYaw, ::testing::Values(0.0));
+INSTANTIATE_TEST_SUITE_P(Yaw0, BoxYaw, ::testing::Values(0.0));
 
 TEST(Classify, BarrierIsSteppedOver) {
   const auto truth = Box(1.6, 0.0, 0, 0.04, 0.80, 0.08, 60);
