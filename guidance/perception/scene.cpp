@@ -203,6 +203,23 @@ SceneAnalysis AnalyseScene(const Segments& segments, const CameraIntrinsics& K, 
     }
     return cnt ? sum / cnt : 255.0;
   };
+  // An image vertical (eq. (4)) rising from a chain: its lower end on the chain, its upper end above.
+  // Nothing stands on the band, which lies flat on the floor; a solid's face does. Such a chain is the
+  // base of an object, however dark its faces are.
+  std::vector<char> rising(n, 0);
+  for (int j = 0; j < n; ++j) {
+    const Segment& s = S[j];
+    if (in_e[j] || s.Length() < 2 * o.coterm_px) continue;
+    rising[j] = view.OnFloor(s.Lower()) && image_vertical(s);
+  }
+  auto stands_on = [&](const std::vector<int>& ch) {
+    for (int j = 0; j < n; ++j) {
+      if (!rising[j]) continue;
+      for (int i : ch)
+        if (PointSegDist(S[j].Lower(), S[i]) <= o.coterm_px && PointSegDist(S[j].Upper(), S[i]) > o.coterm_px) return true;
+    }
+    return false;
+  };
   for (auto& ch : chains) {
     std::sort(ch.begin(), ch.end(), [&](int a, int b) { return (S[a].a + S[a].b).x() < (S[b].a + S[b].b).x(); });
     bool border = false;
@@ -213,9 +230,10 @@ SceneAnalysis AnalyseScene(const Segments& segments, const CameraIntrinsics& K, 
       len += S[i].Length();
     }
     const bool dark = len > 0 && gsum / len <= o.boundary_max_gray;
-    if (border && dark) {
+    if (border && dark && !stands_on(ch)) {
       // Seed 000, 3.B: chains reaching the image edge are the walking area's boundary (here also: with
-      // the black band beyond them, so that an object cut by the image edge is not taken for it).
+      // the black band beyond them and nothing standing on them, so that an object cut by the image
+      // edge is not taken for it, even one as dark as the band).
       sa.boundary_chains.push_back(ch);
       for (int i : ch) {
         sa.labels[i] = SegmentLabel::kBoundary;

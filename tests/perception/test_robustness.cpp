@@ -74,8 +74,7 @@ TEST(Robustness, TooBlurred) {
   EXPECT_LT(sharp.blur_sigma_px, 1.5);
 }
 
-// Does not hold yet (issue 3 open): a dark box cut by the image edge is taken for the border band.
-TEST(Robustness, DISABLED_ObstacleCutByTheImageEdgeIsFlagged) {
+TEST(Robustness, ObstacleCutByTheImageEdgeIsFlagged) {
   auto g = EmptyArea();
   Add(g, Box(2.0, 1.3, 0, 0.4, 0.8, 0.45));  // sticks out of the left image edge
   const auto obs = gp::Perceive(Render(g, CameraPose(1.7, 35), 9), Johnnie(), {});
