@@ -81,7 +81,11 @@ TEST(Classify, CylinderIsGoAround) {
   EXPECT_NEAR(o.length, 0.4, 0.03);
 }
 
-// Does not hold yet (issue 3 open): one base side seen and the top not, the depth is 0.39 m off.
+// Does not hold yet (issue 3 open): one base side seen and the top not, the depth is 0.39 m off. The
+// front top edge comes in three pieces; the short one at the corner is 0.034 rad off, so carried to the
+// base's middle it lies 3.2 px from the others (same_edge_px 1.5) and a second piece of the same edge is
+// taken for the tread's end (depth 0), which ends the profile. Taking pieces on one image line for one
+// edge fixes it (0.3 cm, 0.451 m) but changes the bart-ribbon-inserted closed loop (seed 1 ends blocked).
 TEST(Classify, DISABLED_BartSeesTheBox) {
   const auto truth = Box(1.5, 0.0, 10, 0.4, 0.5, 0.45);
   const gp::Observation obs = See(truth, 1.0, 30);
