@@ -162,7 +162,8 @@ bool LocalMap::FuseNearFace(const Obstacle& a, Obstacle* track) const {
   }
   const Eigen::Vector2d& n = normals[k];
   const double delta = (n.dot(a.pose.p()) + half_a[k]) - (n.dot(t.pose.p()) + face);
-  const double gate = options_.face_gate + options_.gate_sigmas * std::hypot(t.sigma_pos, a.sigma_pos);
+  const double gate = (t.cls == ObstacleClass::kStairs ? options_.stairs_face_gate : options_.face_gate) +
+                      options_.gate_sigmas * std::hypot(t.sigma_pos, a.sigma_pos);
   const double dyaw = WrapAngle(a.pose.yaw - t.pose.yaw);
   const bool yaw_agrees =
       std::abs(dyaw) <= options_.face_yaw_gate + options_.gate_sigmas * std::hypot(t.sigma_yaw, a.sigma_yaw);
@@ -190,6 +191,7 @@ std::string MapOptions::Validate() const {
   if (!(size_gate >= 0) || !std::isfinite(size_gate)) return "map: size_gate must be >= 0 m";
   if (!(face_gate >= 0) || !std::isfinite(face_gate)) return "map: face_gate must be >= 0 m";
   if (!(face_yaw_gate >= 0) || !std::isfinite(face_yaw_gate)) return "map: face_yaw_gate must be >= 0 rad";
+  if (!(stairs_face_gate >= 0) || !std::isfinite(stairs_face_gate)) return "map: stairs_face_gate must be >= 0 m";
   if (!(sharper_factor >= 1) || !std::isfinite(sharper_factor)) return "map: sharper_factor must be >= 1";
   if (!(gate_sigmas >= 0) || !std::isfinite(gate_sigmas)) return "map: gate_sigmas must be >= 0";
   if (misses_to_remove < 1) return "map: misses_to_remove must be >= 1";
@@ -348,16 +350,19 @@ MapUpdateStats LocalMap::Update(const MapObservation& obs) {
     }
     double s_pos = 0, s_yaw = 0, s_size = 0;
     const Polygon2 before = Footprint(t);
+    const double yaw_before = t.pose.yaw;
     t.pose.x = Fuse(t.pose.x, t.sigma_pos, a.pose.x, a.sigma_pos, &s_pos, options_.min_sigma_pos);
     t.pose.y = Fuse(t.pose.y, t.sigma_pos, a.pose.y, a.sigma_pos, &s_pos, options_.min_sigma_pos);
     t.z = Fuse(t.z, t.sigma_pos, a.z, a.sigma_pos, &s_pos, options_.min_sigma_pos);
     t.pose.yaw = WrapAngle(t.pose.yaw + Fuse(0.0, t.sigma_yaw, dyaw, a.sigma_yaw, &s_yaw, options_.min_sigma_yaw));
     if (!a.fully_visible && !t.fully_visible) {
       // Pieces of one obstacle cut by the image's edges (a wall wider than the view): it covers at least
-      // all of both, so the track becomes the rectangle around them, along the fused yaw.
+      // all of both, so the track becomes the rectangle around them. Taken along the track's axes before
+      // the yaw was fused, then turned: along the fused yaw, every view of the same piece would grow the
+      // rectangle by its turn, without end.
       Polygon2 pts = before;
       for (const auto& c : Footprint(a)) pts.push_back(c);
-      const Eigen::Vector2d u(std::cos(t.pose.yaw), std::sin(t.pose.yaw)), v(-u.y(), u.x());
+      const Eigen::Vector2d u(std::cos(yaw_before), std::sin(yaw_before)), v(-u.y(), u.x());
       double u0 = 1e300, u1 = -1e300, v0 = 1e300, v1 = -1e300;
       for (const auto& c : pts) {
         u0 = std::min(u0, c.dot(u)), u1 = std::max(u1, c.dot(u));

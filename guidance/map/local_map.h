@@ -30,6 +30,9 @@ struct MapOptions {
   // times their size uncertainty; settled_views successive disagreeing views replace the profile.
   double face_gate = 0.05;       // m
   double face_yaw_gate = 0.05;   // rad
+  // face_gate for a staircase's riser: its partial views show any of its edges where a riser is expected
+  // (a tread's front, the end of its side), and one 5 cm off had moved a well-seen first riser under a foot.
+  double stairs_face_gate = 0.02;  // m
   // Beyond the gate, a box's (not a staircase's) partial view this many times sharper in position than
   // the track moves the track's near face onto the one it saw.
   double sharper_factor = 2.0;   // 1

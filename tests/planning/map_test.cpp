@@ -148,6 +148,30 @@ TEST(LocalMap, PartialPiecesOfOneObstacleAreCoveredWhole) {
   EXPECT_NEAR(t.length, 0.30, 1e-9);
 }
 
+// The same piece of a wall seen again and again, its yaw a little off each time (standing in front of
+// it): the track stays the piece's size. Bounding both along the fused yaw had grown it by its turn at
+// every view, to 3.6 m from 1.3 m over 40 steps in a generated scene.
+TEST(LocalMap, RepeatedViewsOfOnePieceDoNotGrowIt) {
+  LocalMap map;
+  MapObservation a;
+  Obstacle p = Obs(2.0, 0.0, 0.0, 0.01);
+  p.fully_visible = false, p.length = 0.30, p.width = 1.3;
+  std::mt19937 rng(3);
+  std::normal_distribution<double> yaw(0.0, 0.01);
+  for (int i = 0; i < 200; ++i) {
+    Obstacle v = p;
+    v.pose.yaw = yaw(rng);
+    a.obstacles = {v};
+    map.Update(a);
+  }
+  ASSERT_EQ(map.obstacles().size(), 1u);
+  const Obstacle& t = map.obstacles()[0];
+  // Bounded by the piece turned by the largest yaw error (about 3 sigma): 1.3 * 0.03 and 0.3 + 1.3 * 0.03.
+  EXPECT_LT(t.width, 1.3 + 0.05);
+  EXPECT_LT(t.length, 0.30 + 0.05);
+  EXPECT_NEAR(t.pose.x, 2.0, 0.03);
+}
+
 // A foot set down where a partly seen piece was mapped proves it floor: the piece goes, a fully seen
 // box and a barrier under the same foot stay (the map disagreeing with the feet there is a real error).
 TEST(LocalMap, APartlySeenPieceUnderAFootIsRemoved) {
@@ -568,6 +592,26 @@ TEST(LocalMap, OnAStaircaseACloseViewRefinesTheNextRiser) {
   EXPECT_LT(t.sigma_pos, before.sigma_pos);
   EXPECT_EQ(t.length, before.length);
   EXPECT_EQ(t.cls, ObstacleClass::kStairs);
+}
+
+// A partial view of a staircase whose near face lies 4 cm from the riser it would refine shows another
+// of its edges there (a tread's front, the end of its side): the riser stays. Within face_gate (5 cm)
+// such a view had moved a well-seen first riser 5 cm, and the next swing hit it.
+TEST(LocalMap, AStaircasePartialViewFarFromTheRiserMovesNothing) {
+  LocalMap map;
+  Obstacle stairs = ThreeStepStairs();  // the first riser at 1.0, the robot 1 m before it
+  const Polygon2 visible = Rect(-1, 3, -1.5, 1.5);
+  Settle(map, stairs, visible);
+  const Obstacle before = map.obstacles()[0];
+  Obstacle piece = Obs(1.0 + 0.04 + 0.34, 0.0, 0.0, 0.001);  // two treads seen, their front 4 cm farther
+  piece.length = 0.68, piece.width = 1.0, piece.height = 0.06, piece.fully_visible = false;
+  MapObservation close;
+  close.visible_F = visible;
+  close.obstacles = {piece};
+  map.Update(close);
+  ASSERT_EQ(map.obstacles().size(), 1u);
+  EXPECT_EQ(map.obstacles()[0].pose.x, before.pose.x);
+  EXPECT_EQ(map.obstacles()[0].sigma_pos, before.sigma_pos);
 }
 
 TEST(LocalMap, MoveToNextFootAndBackIsExact) {
