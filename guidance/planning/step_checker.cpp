@@ -135,6 +135,7 @@ std::string CheckOptions::Validate() const {
   auto bad = [](double v) { return !std::isfinite(v) || v < 0; };
   if (bad(k_sigma)) return "planner: k_sigma must be finite and >= 0";
   if (bad(support_margin)) return "planner: support_margin must be finite and >= 0 m";
+  if (bad(riser_margin)) return "planner: riser_margin must be finite and >= 0 m";
   if (bad(beyond_stairs_top)) return "planner: beyond_stairs_top must be finite and >= 0 m";
   if (bad(area_margin)) return "planner: area_margin must be finite and >= 0 m";
   if (bad(sweep_skin) || sweep_skin > 0.01) return "planner: sweep_skin must be in [0, 0.01] m";
@@ -225,8 +226,8 @@ StepChecker::StepChecker(const std::vector<Obstacle>& obstacles, const Polygon2&
       s.frame = o.pose;
       s.xmin = xmin, s.xmax = xmax, s.ymin = ymin, s.ymax = ymax;
       // Seed 001 Fig. 3: eps1 on the faces the robot approaches (those it sees), eps2 behind. A riser is
-      // stepped up to, not avoided: it keeps the tread's own margin from a foot (the stance check below
-      // keeps the same from the tread's front edge), its uncertainty still grows it.
+      // stepped up to, not avoided: it keeps the tread's own margin from a swing (and riser_margin from a
+      // toe standing before it, in the stance check), its uncertainty still grows it.
       const double near_x = o.cls == ObstacleClass::kStairs ? options.support_margin : (v.x() < xmin ? mg.eps1 : mg.eps2);
       s.exmin = xmin - (near_x + grow_x);
       s.exmax = xmax + ((v.x() > xmax ? mg.eps1 : mg.eps2) + grow_x);
@@ -352,6 +353,18 @@ StanceResult StepChecker::CheckStance(const Pose2& pose) const {
     }
     r.foothold.z = support->z_top;
     r.foothold.surface = 1000 * support->id + support->part;
+  }
+  // The riser ahead, if any: the toe keeps riser_margin from it (a toe set down against a riser mapped
+  // a few mm off touches it).
+  for (const Solid& s : solids_) {
+    if (s.cls != ObstacleClass::kStairs || s.z_top <= r.foothold.z + 1e-9) continue;
+    const Polygon2 ahead = ExtentCorners(s.frame, s.xmin - (options_.riser_margin + s.grow_x), s.exmax, s.eymin, s.eymax);
+    if (OverlapN(foot.v.data(), foot.n, ahead.data(), ahead.size())) {
+      r.refusal = {RefusalKind::kStance, s.id, "",
+                   "toe within " + Fmt(options_.riser_margin) + " m of the riser of step " + std::to_string(s.part + 1) +
+                       " of staircase " + std::to_string(s.id)};
+      return r;
+    }
   }
   r.ok = true;
   return r;

@@ -17,6 +17,9 @@ namespace guidance {
 struct CheckOptions {
   double k_sigma = 2.0;            // obstacles grow by k_sigma times their 1-sigma edge uncertainty (1)
   double support_margin = 0.01;    // m, a stance foot keeps this far inside its tread's edges
+  // m, a toe keeps this far from the riser ahead of it: setting down, a toe 1 cm from a riser mapped
+  // 5 mm off (what a close view and the odometry leave) touched it.
+  double riser_margin = 0.02;
   double area_margin = 0.02;       // m, feet keep this far inside the walking area
   // m: behind a staircase's last tread lies what was never seen from below it (often more staircase
   // than the map knows). A solid this deep and half a metre above the top closes it: no foot steps

@@ -39,11 +39,11 @@ TEST(StepChecker, StanceOnFloorTreadsAndEdges) {
   StanceResult r = c.CheckStance({1.0 - 0.11 - 0.03, 0.0, 0.0});
   EXPECT_TRUE(r.ok);
   EXPECT_DOUBLE_EQ(r.foothold.z, 0.0);
-  // A riser is stepped up to: the toe may come as near as the tread's own margin (support_margin
-  // 0.01), not eps1. Within it: refused, naming the staircase.
-  r = c.CheckStance({1.0 - 0.11 - 0.015, 0.0, 0.0});
+  // A riser is stepped up to: the toe may come as near as riser_margin (0.02), not eps1. Within it:
+  // refused, naming the staircase.
+  r = c.CheckStance({1.0 - 0.11 - 0.025, 0.0, 0.0});
   EXPECT_TRUE(r.ok) << r.refusal.detail;
-  r = c.CheckStance({1.0 - 0.11 - 0.005, 0.0, 0.0});
+  r = c.CheckStance({1.0 - 0.11 - 0.015, 0.0, 0.0});
   EXPECT_FALSE(r.ok);
   EXPECT_EQ(r.refusal.obstacle_id, 5);
   // Its side is walked past like any obstacle's: eps1 (0.02) from it.
