@@ -136,6 +136,7 @@ std::string CheckOptions::Validate() const {
   if (bad(k_sigma)) return "planner: k_sigma must be finite and >= 0";
   if (bad(support_margin)) return "planner: support_margin must be finite and >= 0 m";
   if (bad(riser_margin)) return "planner: riser_margin must be finite and >= 0 m";
+  if (bad(tread_end_margin)) return "planner: tread_end_margin must be finite and >= 0 m";
   if (bad(beyond_stairs_top)) return "planner: beyond_stairs_top must be finite and >= 0 m";
   if (bad(area_margin)) return "planner: area_margin must be finite and >= 0 m";
   if (bad(sweep_skin) || sweep_skin > 0.01) return "planner: sweep_skin must be in [0, 0.01] m";
@@ -339,7 +340,7 @@ StanceResult StepChecker::CheckStance(const Pose2& pose) const {
   }
   if (support != nullptr) {
     // Fully on this tread: inside the block shrunk by the support margin (never straddling a riser).
-    const double mx = options_.support_margin + support->grow_x, my = options_.support_margin + support->grow_y;
+    const double mx = options_.support_margin + support->grow_x, my = options_.tread_end_margin + support->grow_y;
     const Pose2 inv = support->frame.Inverse();
     for (size_t i = 0; i < foot.n; ++i) {
       const Eigen::Vector2d q = inv.Apply(foot.v[i]);

@@ -20,6 +20,10 @@ struct CheckOptions {
   // m, a toe keeps this far from the riser ahead of it: setting down, a toe 1 cm from a riser mapped
   // 5 mm off (what a close view and the odometry leave) touched it.
   double riser_margin = 0.02;
+  // m, a stance foot keeps this far inside a tread's ends (the staircase's sides). Its depth leaves the
+  // foot a few cm, its width a metre: there the margin costs nothing, and a staircase mapped 3 cm off
+  // sideways (after a row of side steps along it) had a foot hang over its side with 1 cm.
+  double tread_end_margin = 0.04;
   double area_margin = 0.02;       // m, feet keep this far inside the walking area
   // m: behind a staircase's last tread lies what was never seen from below it (often more staircase
   // than the map knows). A solid this deep and half a metre above the top closes it: no foot steps

@@ -54,6 +54,9 @@ TEST(StepChecker, StanceOnFloorTreadsAndEdges) {
   ASSERT_TRUE(r.ok) << r.refusal.detail;
   EXPECT_NEAR(r.foothold.z, 0.06, 1e-12);
   EXPECT_EQ(r.foothold.surface, 5000);
+  // Toward the staircase's side it keeps tread_end_margin (0.04): 3 cm from it is refused, 5 cm is not.
+  EXPECT_FALSE(c.CheckStance({1.0 + 0.145, 0.5 - 0.06 - 0.03, 0.0}).ok);
+  EXPECT_TRUE(c.CheckStance({1.0 + 0.145, 0.5 - 0.06 - 0.05, 0.0}).ok);
   // Across the edge between tread 1 and 2: refused as straddling.
   r = c.CheckStance({1.3, 0.0, 0.0});
   EXPECT_FALSE(r.ok);
