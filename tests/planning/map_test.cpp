@@ -28,6 +28,21 @@ Obstacle ThreeStepStairs() {
   return stairs;
 }
 
+// A partly seen piece centred at (x, 0), axis-aligned.
+Obstacle Piece(double x, double length, double width, double height, double sigma) {
+  Obstacle o = Obs(x, 0.0, 0.0, sigma);
+  o.length = length, o.width = width, o.height = height, o.fully_visible = false;
+  return o;
+}
+
+// One update of the map with `o` seen in the region `visible`.
+void SeeOnce(LocalMap& map, const Obstacle& o, const Polygon2& visible) {
+  MapObservation a;
+  a.visible_F = visible;
+  a.obstacles = {o};
+  map.Update(a);
+}
+
 // The map after `o` was seen whole settled_views times in the region `visible`.
 void Settle(LocalMap& map, const Obstacle& o, const Polygon2& visible) {
   MapObservation a;
@@ -579,12 +594,7 @@ TEST(LocalMap, OnAStaircaseACloseViewRefinesTheNextRiser) {
   const Polygon2 visible = Rect(-1, 3, -1.5, 1.5);
   Settle(map, stairs, visible);
   const Obstacle before = map.obstacles()[0];
-  Obstacle piece = Obs(0.15 + 0.012 + 0.15, 0.0, 0.0, 0.002);  // tread 2 seen as a wall, 12 mm farther
-  piece.length = 0.3, piece.width = 1.0, piece.height = 0.9, piece.fully_visible = false;
-  MapObservation close;
-  close.visible_F = visible;
-  close.obstacles = {piece};
-  map.Update(close);
+  SeeOnce(map, Piece(0.15 + 0.012 + 0.15, 0.3, 1.0, 0.9, 0.002), visible);  // tread 2 as a wall, 12 mm farther
   ASSERT_EQ(map.obstacles().size(), 1u);
   const Obstacle& t = map.obstacles()[0];
   const double w_t = 1 / (before.sigma_pos * before.sigma_pos), w_a = 1 / (0.002 * 0.002);
@@ -603,12 +613,7 @@ TEST(LocalMap, AStaircasePartialViewFarFromTheRiserMovesNothing) {
   const Polygon2 visible = Rect(-1, 3, -1.5, 1.5);
   Settle(map, stairs, visible);
   const Obstacle before = map.obstacles()[0];
-  Obstacle piece = Obs(1.0 + 0.04 + 0.34, 0.0, 0.0, 0.001);  // two treads seen, their front 4 cm farther
-  piece.length = 0.68, piece.width = 1.0, piece.height = 0.06, piece.fully_visible = false;
-  MapObservation close;
-  close.visible_F = visible;
-  close.obstacles = {piece};
-  map.Update(close);
+  SeeOnce(map, Piece(1.0 + 0.04 + 0.34, 0.68, 1.0, 0.06, 0.001), visible);  // two treads, their front 4 cm farther
   ASSERT_EQ(map.obstacles().size(), 1u);
   EXPECT_EQ(map.obstacles()[0].pose.x, before.pose.x);
   EXPECT_EQ(map.obstacles()[0].sigma_pos, before.sigma_pos);
