@@ -164,19 +164,13 @@ StereoResult MatchStereo(const ObjectModel& model, const Segments& left, const S
     const Eigen::Vector3d mid_C = X_CF * (0.5 * (use.p0_F + use.p1_F));
     if (!(mid_C.z() > 0)) continue;
     const double d_pred = fb / mid_C.z();
-    // The model edge's direction in the right image. A 3D line's image turns between the two views
-    // (an image vertical leans by its column), so the left segment's direction is no guide: it let a
-    // silhouette vertical pair with the floor edge of a side face that only the right camera sees.
-    const Eigen::Vector3d shift(cam.baseline, 0, 0);
-    const auto q0 = Project(K, X_CF * use.p0_F - shift), q1 = Project(K, X_CF * use.p1_F - shift);
-    if (!q0 || !q1 || (*q1 - *q0).norm() < 1e-9) continue;
-    const Eigen::Vector2d dr_pred = (*q1 - *q0).normalized();
     int best = -1;
     double best_err = 1e18;
     for (size_t j = 0; j < right.size(); ++j) {
       const Segment& R = right[j];
       if (std::abs(R.b.y() - R.a.y()) < 1.0) continue;
-      if (SinAngle(R.Dir(), dr_pred) > sin_max) continue;
+      Eigen::Vector2d dl = L.Dir(), dr = R.Dir();
+      if (std::abs(dl.x() * dr.y() - dl.y() * dr.x()) > sin_max) continue;
       const double r0 = std::max(v0, std::min(R.a.y(), R.b.y())), r1 = std::min(v1, std::max(R.a.y(), R.b.y()));
       if (r1 - r0 < o.min_overlap * (v1 - v0)) continue;
       const double vm = 0.5 * (r0 + r1);

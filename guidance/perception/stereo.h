@@ -18,7 +18,7 @@ namespace guidance::perception {
 
 struct StereoOptions {
   double min_dv_px = 12.0;           // a segment must span this many rows (horizontal lines carry no disparity)
-  double max_angle_rad = 0.05;       // rad, a right line differs in direction from the model edge's right image by less than this
+  double max_angle_rad = 0.05;       // corresponding lines differ in direction by less than this
   double min_overlap = 0.6;          // fraction of the left segment's rows the right segment must cover
   double max_disparity_px = 200.0;
   double disparity_window = 0.25;    // accept disparities within this fraction of the single-image prediction
