@@ -240,6 +240,8 @@ StepChecker::StepChecker(const std::vector<Obstacle>& obstacles, const Polygon2&
       s.length_along = std::min(o.length, o.width);
       s.grow_x = grow_x, s.grow_y = grow_y;
       s.enlarged = ExtentCorners(o.pose, s.exmin, s.exmax, s.eymin, s.eymax);
+      if (o.cls == ObstacleClass::kStairs)
+        s.toe_guard = ExtentCorners(o.pose, xmin - (options.riser_margin + grow_x), s.exmax, s.eymin, s.eymax);
       s.ax0 = s.ay0 = std::numeric_limits<double>::infinity();
       s.ax1 = s.ay1 = -s.ax0;
       for (const auto& c : s.enlarged)
@@ -359,8 +361,7 @@ StanceResult StepChecker::CheckStance(const Pose2& pose) const {
   // a few mm off touches it).
   for (const Solid& s : solids_) {
     if (s.cls != ObstacleClass::kStairs || s.z_top <= r.foothold.z + 1e-9) continue;
-    const Polygon2 ahead = ExtentCorners(s.frame, s.xmin - (options_.riser_margin + s.grow_x), s.exmax, s.eymin, s.eymax);
-    if (OverlapN(foot.v.data(), foot.n, ahead.data(), ahead.size())) {
+    if (OverlapN(foot.v.data(), foot.n, s.toe_guard.data(), s.toe_guard.size())) {
       r.refusal = {RefusalKind::kStance, s.id, "",
                    "toe within " + Fmt(options_.riser_margin) + " m of the riser of step " + std::to_string(s.part + 1) +
                        " of staircase " + std::to_string(s.id)};
