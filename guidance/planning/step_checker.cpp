@@ -239,6 +239,7 @@ StepChecker::StepChecker(const std::vector<Obstacle>& obstacles, const Polygon2&
       s.z_top_enlarged = z_top_enl;
       s.length_along = std::min(o.length, o.width);
       s.grow_x = grow_x, s.grow_y = grow_y;
+      s.footprint = ExtentCorners(o.pose, xmin, xmax, ymin, ymax);
       s.enlarged = ExtentCorners(o.pose, s.exmin, s.exmax, s.eymin, s.eymax);
       if (o.cls == ObstacleClass::kStairs)
         s.toe_guard = ExtentCorners(o.pose, xmin - (options.riser_margin + grow_x), s.exmax, s.eymin, s.eymax);
@@ -394,8 +395,19 @@ SwingResult StepChecker::CheckSwing(const Foothold& from, const Foothold& to, do
   // Seed 001 Fig. 3: the swing clears the highest obstacle under its path by c.
   const double ground = std::max(from.z, to.z);
   double top = ground;
+  const SmallPoly start_sole = RectCS(from.pose.p(), ca, sa, robot_.foot.length, robot_.foot.width);
   for (const Solid& s : solids_) {
     if (!Touches(corridor, s)) continue;
+    // A go_around obstacle is walked around, never over, however low it was measured: its depth or
+    // height may be a lower bound (a barrier whose top face was not seen reads as a thin go_around),
+    // and a swing that clears the part seen may come down on the rest. A sole already over it (the
+    // map moved after it was set down) may still lift out of it.
+    if (s.cls == ObstacleClass::kGoAround && s.z_top > ground + options_.limit_tolerance &&
+        OverlapN(corridor.v.data(), corridor.n, s.footprint.data(), s.footprint.size()) &&
+        !OverlapN(start_sole.v.data(), start_sole.n, s.footprint.data(), s.footprint.size())) {
+      r.refusal = {RefusalKind::kSwing, s.id, "", "swing passes over go_around obstacle " + std::to_string(s.id)};
+      return r;
+    }
     if (s.cls == ObstacleClass::kStepOver) {
       const double h = s.z_top - s.z_base;
       if (h > lim.max_step_over_height + options_.limit_tolerance ||
@@ -435,8 +447,7 @@ SwingResult StepChecker::CheckSwing(const Foothold& from, const Foothold& to, do
   // A foot already within an obstacle's margin (the map moved after it was set down) may lift out of
   // it: its lift is checked against the raw solids, the rest of the swing with the margins as ever.
   bool start_in_margin = false;
-  const SmallPoly start = RectCS(from.pose.p(), ca, sa, robot_.foot.length, robot_.foot.width);
-  for (const Solid& s : solids_) start_in_margin = start_in_margin || (s.z_top > from.z + options_.limit_tolerance && Touches(start, s));
+  for (const Solid& s : solids_) start_in_margin = start_in_margin || (s.z_top > from.z + options_.limit_tolerance && Touches(start_sole, s));
   const std::vector<SweepPose> profile = SwingProfile(from, to, r.apex_z, robot_.margins);
   const double skin = options_.sweep_skin;
   for (size_t i = 0; i + 1 < profile.size(); ++i) {

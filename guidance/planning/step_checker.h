@@ -108,6 +108,7 @@ class StepChecker {
     double z_top_enlarged = 0;                       // for the swing's apex (boxes only)
     double length_along = 0;                         // the obstacle's own length (step-over limit)
     double grow_x = 0, grow_y = 0;                   // k sigma of the faces across x, along x (m)
+    Polygon2 footprint;                              // raw footprint corners in S_F
     Polygon2 enlarged;                               // enlarged footprint corners in S_F
     Polygon2 toe_guard;                              // stairs: `enlarged` reaching riser_margin before the riser
     double ax0 = 0, ax1 = 0, ay0 = 0, ay1 = 0;       // axis-aligned bounds of `enlarged` in S_F

@@ -106,6 +106,21 @@ TEST(StepChecker, SwingOverBarrierNeedsClearanceAndRoom) {
   EXPECT_EQ(r.refusal.kind, RefusalKind::kSwing);
   // Beside the box: free.
   EXPECT_TRUE(box.CheckSwing({{-0.2, 0.6, 0.0}, 0.0, -1}, {{0.58, 0.6, 0.3}, 0.0, -1}, 0.05).ok);
+  // Nor is it swung over by a clearance that happens to pass above it: a barrier whose top face was not
+  // seen reads as a thin go_around (0.012 x 0.8 x 0.05 m), and the step-over primitive's clearance
+  // (0.13) would carry the foot over the part seen and down onto the part unseen. As a step-over
+  // barrier of that size it is crossed.
+  const StepChecker thin({Box(7, ObstacleClass::kGoAround, 0.3, 0.0, 0.0, 0.012, 0.8, 0.05)}, {}, j, {});
+  r = thin.CheckSwing(from, {{0.58, 0.0, 0.0}, 0.0, -1}, 0.13);
+  EXPECT_FALSE(r.ok);
+  EXPECT_EQ(r.refusal.kind, RefusalKind::kSwing);
+  EXPECT_EQ(r.refusal.obstacle_id, 7);
+  const StepChecker barrier({Box(7, ObstacleClass::kStepOver, 0.3, 0.0, 0.0, 0.012, 0.8, 0.05)}, {}, j, {});
+  EXPECT_TRUE(barrier.CheckSwing(from, {{0.58, 0.0, 0.0}, 0.0, -1}, 0.13).ok);
+  // Beside it, or from a sole already over it (the map moved after it was set down): not refused for it.
+  EXPECT_TRUE(thin.CheckSwing({{-0.2, 0.6, 0.0}, 0.0, -1}, {{0.58, 0.6, 0.0}, 0.0, -1}, 0.13).ok);
+  const SwingResult out = thin.CheckSwing({{0.3, 0.0, 0.0}, 0.0, -1}, {{0.6, 0.0, 0.0}, 0.0, -1}, 0.13);
+  EXPECT_EQ(out.refusal.detail.find("passes over"), std::string::npos) << out.refusal.detail;
 }
 
 // A foot that stands within a box's margin (eps1 = 0.02; the map moved the box after the foot was set

@@ -69,7 +69,9 @@ TEST(Equivalence, StraightSearchMatchesEnumeration) {
     if (HasFatalFailure()) return;
   }
   Report("straight", t);
-  EXPECT_GT(t.found, n / 6);
+  // Both searches found a plan in a seventh of the cases at least (the go-around fifth of the obstacles
+  // are never swung over, so only the step-over ones in the path are crossed).
+  EXPECT_GT(t.found, n / 7);
   EXPECT_GT(t.blocked, 0);
   EXPECT_LT(t.fast_nodes, t.slow_nodes);
   EXPECT_LT(t.fast_checks * 3, t.slow_checks);
