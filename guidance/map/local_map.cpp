@@ -197,6 +197,7 @@ std::string MapOptions::Validate() const {
   if (misses_to_remove < 1) return "map: misses_to_remove must be >= 1";
   if (settled_views < 1) return "map: settled_views must be >= 1";
   if (!(view_margin >= 0) || !std::isfinite(view_margin)) return "map: view_margin must be >= 0 m";
+  if (!(low_height >= 0) || !std::isfinite(low_height)) return "map: low_height must be >= 0 m";
   if (!(max_fit >= 0) || !std::isfinite(max_fit)) return "map: max_fit must be >= 0 m";
   if (!(stand_z_tolerance >= 0) || !std::isfinite(stand_z_tolerance)) return "map: stand_z_tolerance must be >= 0 m";
   for (double v : {odometry_sigma_per_m, odometry_sigma_yaw_per_rad, odometry_sigma_yaw_per_m})
@@ -424,9 +425,10 @@ MapUpdateStats LocalMap::Update(const MapObservation& obs) {
       // often not recognised as the staircase they are.
       const bool settled_stairs =
           obstacles_[i].cls == ObstacleClass::kStairs && state_[i].full_views >= options_.settled_views;
-      // Likewise a barrier: close up, below the camera, its far edge reads as the boundary and its ends
-      // as slivers, and walking on over a barrier taken for gone means walking into it.
-      const bool barrier = obstacles_[i].cls == ObstacleClass::kStepOver;
+      // Likewise a barrier, or anything as low whatever its class (a barrier whose top face was not
+      // seen reads as a thin go_around): close up, below the camera, its far edge reads as the boundary
+      // and its ends as slivers, and walking on over a barrier taken for gone means walking into it.
+      const bool barrier = obstacles_[i].cls == ObstacleClass::kStepOver || obstacles_[i].height <= options_.low_height;
       if (in_view && seen_free) state_[i].misses = std::max(state_[i].misses + 1, options_.misses_to_remove);
       else if (in_view && !settled_stairs && !barrier) ++state_[i].misses;
       if (state_[i].misses >= options_.misses_to_remove) {

@@ -42,6 +42,9 @@ struct MapOptions {
   // steady phase holds (about 7): a dropout of perception over a step does not erase a staircase.
   int misses_to_remove = 8;
   double view_margin = 0.05;     // m, tolerance for the visible region's edge
+  // Barriers and tracks at most this high are removed only when seen as floor, never by misses: close
+  // up they are not recognised (seed 000: a barrier below the camera).
+  double low_height = 0.15;      // m
   // FitStairsToFeet: a riser under a sole moves by at most max_fit; a sole stands on a tread when its
   // height is within stand_z_tolerance of the tread's.
   double max_fit = 0.03;            // m

@@ -302,7 +302,8 @@ TEST(LocalMap, ADropoutOverOneStepKeepsTheTrack) {
 }
 
 // A barrier in view but not recognised (close up its far edge reads as the boundary) stays however
-// many frames miss it; seen as floor, it goes at once. A box missed as often goes.
+// many frames miss it; seen as floor, it goes at once. So does anything as low (low_height), whatever
+// its class: a barrier whose top face was not seen reads as a thin go_around. A box missed as often goes.
 TEST(LocalMap, AMissedBarrierGoesOnlyWhenSeenAsFloor) {
   MapOptions opt;
   opt.misses_to_remove = 2;
@@ -310,18 +311,23 @@ TEST(LocalMap, AMissedBarrierGoesOnlyWhenSeenAsFloor) {
   MapObservation a;
   Obstacle barrier = Obs(1.0, 0.0, 0.0, 0.01, ObstacleClass::kStepOver);
   barrier.length = 0.05, barrier.width = 0.7, barrier.height = 0.03;
-  a.obstacles = {barrier, Obs(1.0, 1.5, 0.0, 0.01)};
+  Obstacle thin = Obs(1.0, -1.0, 0.0, 0.01);  // go_around, its depth a lower bound
+  thin.length = 0.012, thin.width = 0.7, thin.height = 0.09, thin.fully_visible = false;
+  a.obstacles = {barrier, Obs(1.0, 1.5, 0.0, 0.01), thin};
   a.visible_F = Rect(0.3, 3, -2, 2);
   map.Update(a);
-  ASSERT_EQ(map.obstacles().size(), 2u);
+  ASSERT_EQ(map.obstacles().size(), 3u);
+  ASSERT_GT(Obs(1.0, 1.5, 0.0, 0.01).height, map.options().low_height);
   MapObservation missed;
   missed.visible_F = a.visible_F;
   for (int i = 0; i < 10; ++i) map.Update(missed);
-  ASSERT_EQ(map.obstacles().size(), 1u);
+  ASSERT_EQ(map.obstacles().size(), 2u);
   EXPECT_EQ(map.obstacles()[0].cls, ObstacleClass::kStepOver);
+  EXPECT_EQ(map.obstacles()[1].cls, ObstacleClass::kGoAround);
+  EXPECT_NEAR(map.obstacles()[1].pose.y, -1.0, 1e-12);
   MapObservation floor = missed;
   floor.free_region_F = Rect(0.3, 3, -2, 2);
-  EXPECT_EQ(map.Update(floor).removed, 1);
+  EXPECT_EQ(map.Update(floor).removed, 2);
   EXPECT_TRUE(map.obstacles().empty());
 }
 
