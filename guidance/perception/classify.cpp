@@ -10,6 +10,7 @@ namespace guidance::perception {
 
 std::string ClassifyOptions::Validate() const {
   if (!(vertical_angle_rad > 0 && vertical_angle_rad < 0.5)) return "vertical_angle_rad: must be in (0, 0.5)";
+  if (!(side_angle_rad >= 0 && side_angle_rad < 0.5)) return "side_angle_rad: must be in [0, 0.5)";
   if (!(parallel_angle_rad > 0 && parallel_angle_rad < 0.5)) return "parallel_angle_rad: must be in (0, 0.5)";
   if (!(rect_angle_rad > 0 && rect_angle_rad < 0.7)) return "rect_angle_rad: must be in (0, 0.7)";
   if (!(collinear_offset_m > 0)) return "collinear_offset_m: must be > 0";
@@ -289,6 +290,31 @@ std::vector<ObjectModel> ClassifyObjects(const SceneAnalysis& scene, const Camer
       base.push_back({i, A->head<2>(), B->head<2>(), len});
     }
     if (base.empty()) continue;
+    // The far base edges of a convex solid are hidden by the solid itself: a piece of the chain parallel
+    // to its longest base edge but wholly beyond it in the image (by more than same_edge_px) is an upper
+    // edge showing through a gap in the outline's corner (a barrier's top edge), not a base. It is one of
+    // the object's edges.
+    std::vector<int> edges = so.edges;
+    {
+      const FloorSeg& lb = *std::max_element(base.begin(), base.end(), [](const FloorSeg& a, const FloorSeg& b) { return a.len < b.len; });
+      const Segment& ls = S[lb.seg];
+      const Eigen::Vector2d d = ls.Dir();
+      Eigen::Vector2d up(-d.y(), d.x());
+      if (up.y() > 0) up = -up;  // image rows grow downwards: beyond the base is up
+      const double sin_rect = std::sin(o.rect_angle_rad);
+      std::vector<FloorSeg> kept;
+      for (const auto& b : base) {
+        const Segment& s = S[b.seg];
+        const bool beyond = &b != &lb && SinAngle(s.Dir(), d) < sin_rect && up.dot(s.a - ls.a) > o.same_edge_px &&
+                            up.dot(s.b - ls.a) > o.same_edge_px;
+        // Nearly along the image vertical (eq. (4), with the slack of a vertical edge merged with the top
+        // face's receding side into one segment): the solid's side, not a base edge.
+        const bool side = &b != &lb && SinAngle(s.Dir(), view.ImageDirection(Eigen::Vector3d::UnitZ(), Mid(s))) < std::sin(o.side_angle_rad);
+        if (beyond || side) edges.push_back(b.seg);
+        else kept.push_back(b);
+      }
+      base.swap(kept);
+    }
     double total_len = 0;
     for (const auto& b : base) total_len += b.len;
     if (total_len < o.min_base_length_m) continue;
@@ -296,7 +322,7 @@ std::vector<ObjectModel> ClassifyObjects(const SceneAnalysis& scene, const Camer
     // Vertical edges standing on the base: their tops give heights directly.
     std::vector<EdgeUse> verticals;
     double vert_top = 0.0;
-    for (int j : so.edges) {
+    for (int j : edges) {
       if (!vertical[j]) continue;
       const Segment& s = S[j];
       const Eigen::Vector2d &lower = s.Lower(), &upper = s.Upper();
@@ -412,8 +438,8 @@ std::vector<ObjectModel> ClassifyObjects(const SceneAnalysis& scene, const Camer
       model.rectangular = true;
       if (g1.empty()) continue;
       std::optional<Profile> P1, P2;
-      if (!g1.empty()) P1 = BuildProfile(view, S, g1, so.edges, o, vertical, base_z);
-      if (!g2.empty()) P2 = BuildProfile(view, S, g2, so.edges, o, vertical, base_z);
+      if (!g1.empty()) P1 = BuildProfile(view, S, g1, edges, o, vertical, base_z);
+      if (!g2.empty()) P2 = BuildProfile(view, S, g2, edges, o, vertical, base_z);
       // The primary side: more steps, then the longer base.
       Profile* P = &*P1;
       Profile* Q = P2 ? &*P2 : nullptr;

@@ -15,6 +15,7 @@ namespace guidance::perception {
 
 struct ClassifyOptions {
   double vertical_angle_rad = 0.05;  // eq. (4): max angle between a segment and the image vertical there
+  double side_angle_rad = 0.10;      // a base piece (not the longest) this close to the image vertical is a side, not a base
   double parallel_angle_rad = 0.04;  // eq. (5): max angle between a segment and the image direction of a base edge
   double rect_angle_rad = 0.12;      // base edges this close to parallel or orthogonal form a rectangle
   double collinear_offset_m = 0.02;  // base pieces of one side lie this close to one line

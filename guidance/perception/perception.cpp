@@ -26,6 +26,7 @@ std::string PerceptionOptions::Validate() const {
   if (auto e = classify.Validate(); !e.empty()) return "classify." + e;
   if (auto e = stereo.Validate(); !e.empty()) return "stereo." + e;
   if (auto e = quality.Validate(); !e.empty()) return "quality." + e;
+  if (!(stereo_gate_rel >= 0) || !(stereo_gate_sigmas >= 0)) return "stereo_gate_rel, stereo_gate_sigmas: must be >= 0";
   return {};
 }
 
@@ -210,7 +211,12 @@ Observation Perceive(const Frame& frame, const RobotModel& robot, const Percepti
         const double range = std::max(0.1, (m.obstacle.pose.p() - view.c_F.head<2>()).norm());
         const double rel_single = std::max(1e-6, m.obstacle.sigma_pos / range);
         double s = sr.s0;
-        if (o.stereo_use == StereoUse::kFuse) {
+        if (o.stereo_use == StereoUse::kFuse &&
+            std::abs(sr.s0 - 1.0) > o.stereo_gate_rel + o.stereo_gate_sigmas * std::hypot(rel_single, sr.sigma_s0)) {
+          obs.messages.push_back("stereo scale " + std::to_string(sr.s0) + " disagrees with the floor's (1) beyond the gate: not used");
+          sr.valid = false;
+          s = 1.0;
+        } else if (o.stereo_use == StereoUse::kFuse) {
           const double ws = 1.0 / (rel_single * rel_single), wt = 1.0 / (sr.sigma_s0 * sr.sigma_s0);
           s = (ws * 1.0 + wt * sr.s0) / (ws + wt);
           const double rel = 1.0 / std::sqrt(ws + wt);

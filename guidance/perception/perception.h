@@ -34,6 +34,12 @@ struct PerceptionOptions {
   StereoOptions stereo;
   QualityOptions quality;
   StereoUse stereo_use = StereoUse::kFuse;  // fuse s0 with the single-image scale by their variances
+  // kFuse: an s0 farther from the floor's scale (1) than stereo_gate_rel plus stereo_gate_sigmas
+  // combined sigmas is a mismatch (a barrier's parallel edges paired with their neighbours: s0 1.08 to
+  // 1.17 claiming 0.2 %), not a better measurement: not used. Both sigmas are optimistic by a few
+  // times, hence the relative floor.
+  double stereo_gate_rel = 0.04;     // 1
+  double stereo_gate_sigmas = 4.0;   // 1
   bool keep_debug = true;                   // keep every stage's intermediate results in Observation
   std::string Validate() const;
 };

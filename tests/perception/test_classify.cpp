@@ -181,3 +181,73 @@ TEST(Stereo, CorrectsAWrongCameraHeight) {
   EXPECT_GT(ea, 0.03);
   EXPECT_LT(eb, 0.02);
 }
+
+namespace {
+// A 2.3 cm high, 5 cm deep barrier turned by 19.6 deg (the shipped johnnie-low-barrier's), seen over an
+// approach from 1.9 to 1.2 m with the head tilted 35 and 43 deg: 30 frames.
+struct ApproachFrame {
+  sim::SimObstacle truth;
+  guidance::Frame frame;
+};
+std::vector<ApproachFrame> LowBarrierApproach() {
+  std::vector<ApproachFrame> out;
+  for (int k = 0; k < 15; ++k)
+    for (double tilt : {35.0, 43.0}) {
+      const double d = 1.2 + 0.05 * k;
+      const auto truth = Box(d, -0.09, 19.6, 0.051, 0.734, 0.023, 78);
+      auto g = EmptyArea();
+      Add(g, truth);
+      out.push_back({truth, Render(g, CameraPose(1.7, tilt), 7 + static_cast<std::uint64_t>(100 * d + tilt))});
+    }
+  return out;
+}
+}  // namespace
+
+// Close to the floor, a barrier's outline loses its corners: the top edge shows through the gap and was
+// lowest in a few columns (joining the base's chain, or a chain of its own), and the end's silhouette
+// (a vertical merged with the top's receding side) joined the base. Both broke the rectangle: the chain
+// was fitted with a circle, a "cylinder" 1.1 to 1.4 m across claimed fully seen, or the barrier split
+// into a thin go-around and a sliver.
+TEST(Classify, ALowBarrierIsNeverAPhantomCylinder) {
+  int step_over = 0;
+  for (const auto& [truth, f] : LowBarrierApproach()) {
+    const auto obs = gp::Perceive(f, Johnnie(), gp::PerceptionOptions{});
+    for (const auto& o : obs.obstacles) {
+      if (o.fully_visible) {
+        EXPECT_LT(std::min(o.length, o.width), 0.10) << "barrier at " << truth.x;
+      }
+      EXPECT_LT(std::max(o.length, o.width), 0.85) << "barrier at " << truth.x;
+    }
+    step_over += obs.obstacles.size() == 1 && obs.obstacles[0].cls == guidance::ObstacleClass::kStepOver;
+  }
+  std::printf("step_over in %d of 30 frames\n", step_over);
+  EXPECT_GE(step_over, 18);  // 13 before
+}
+
+TEST(Stereo, AScaleThatDisagreesWithTheFloorIsNotFused) {
+  // A low barrier's parallel edges (base, top front, top back, 5 to 8 px apart) can be paired with
+  // their neighbours across the images; such an s0 (1.08 to 1.17 in a closed-loop run, claiming 0.2 %)
+  // moved the barrier 9 cm away. On the frames where the barrier is recognised: with the gate every
+  // near face within 1.5 cm; without it, some are off by more than 3 cm.
+  gp::PerceptionOptions gated, ungated;
+  ungated.stereo_gate_rel = 1e9;
+  double worst_gated = 0, worst_ungated = 0;
+  int seen = 0;
+  for (const auto& [truth, f] : LowBarrierApproach()) {
+    const auto a = gp::Perceive(f, Johnnie(), gated), b = gp::Perceive(f, Johnnie(), ungated);
+    if (a.obstacles.size() != 1 || b.obstacles.size() != 1 || a.obstacles[0].cls != guidance::ObstacleClass::kStepOver) continue;
+    // The near face's offset along the barrier's normal, estimated against true.
+    const Eigen::Vector2d n(std::cos(truth.yaw), std::sin(truth.yaw));
+    const double true_face = n.dot(Eigen::Vector2d(truth.x, truth.y)) - 0.5 * truth.length;
+    auto face_error = [&](const guidance::Obstacle& o) {
+      return std::abs(n.dot(o.pose.p()) - 0.5 * std::min(o.length, o.width) - true_face);
+    };
+    ++seen;
+    worst_gated = std::max(worst_gated, face_error(a.obstacles[0]));
+    worst_ungated = std::max(worst_ungated, face_error(b.obstacles[0]));
+  }
+  std::printf("frames %d, worst near-face error: gated %.4f m, ungated %.4f m\n", seen, worst_gated, worst_ungated);
+  EXPECT_GE(seen, 10);
+  EXPECT_LT(worst_gated, 0.015);
+  EXPECT_GT(worst_ungated, 0.03);
+}
