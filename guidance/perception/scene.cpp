@@ -12,7 +12,6 @@ namespace guidance::perception {
 std::string SceneOptions::Validate() const {
   if (column_step_px < 1) return "column_step_px: must be >= 1";
   if (min_e_columns < 1) return "min_e_columns: must be >= 1";
-  if (!(min_e_share >= 0 && min_e_share <= 1)) return "min_e_share: must be in [0, 1]";
   if (!(coterm_px > 0)) return "coterm_px: must be > 0";
   if (!(border_margin_px >= 0)) return "border_margin_px: must be >= 0";
   if (!(max_range_m > 0)) return "max_range_m: must be > 0";
@@ -88,7 +87,6 @@ SceneAnalysis AnalyseScene(const Segments& segments, const CameraIntrinsics& K, 
   const int ncol = (W + o.column_step_px - 1) / o.column_step_px;
   std::vector<double> best_v(ncol, -1e9);
   std::vector<int> best_s(ncol, -1);
-  std::vector<int> spanned(n, 0);
   std::vector<char> is_vertical(n, 0);
   for (int i = 0; i < n; ++i) {
     const Segment& s = S[i];
@@ -101,7 +99,6 @@ SceneAnalysis AnalyseScene(const Segments& segments, const CameraIntrinsics& K, 
     for (int c = std::max(0, static_cast<int>(std::ceil(u0 / o.column_step_px)));
          c < ncol && c * o.column_step_px <= u1; ++c) {
       const double v = VAt(s, c * o.column_step_px);
-      ++spanned[i];
       if (v > best_v[c]) best_v[c] = v, best_s[c] = i;
     }
   }
@@ -109,12 +106,8 @@ SceneAnalysis AnalyseScene(const Segments& segments, const CameraIntrinsics& K, 
   for (int c = 0; c < ncol; ++c)
     if (best_s[c] >= 0) ++hits[best_s[c]];
   std::vector<char> in_e(n, 0);
-  // A segment lowest in only a sliver of its columns lies above another one nearly everywhere: the
-  // top edge of a low object showing through a gap in its outline's corner, not a floor edge. In E
-  // it would be a chain (a base) of its own or join the base's chain and break its rectangle.
   for (int i = 0; i < n; ++i)
-    if (hits[i] >= std::max<double>(o.min_e_columns, o.min_e_share * spanned[i]) && !is_vertical[i])
-      in_e[i] = 1, sa.set_e.push_back(i);
+    if (hits[i] >= o.min_e_columns && !is_vertical[i]) in_e[i] = 1, sa.set_e.push_back(i);
 
   // --- Contour B: the lowest E segment per column; exact endpoints where the lowest segment changes.
   // Every lowest segment bounds D, even one too short for E: free space is claimed conservatively.

@@ -19,7 +19,6 @@ namespace guidance::perception {
 struct SceneOptions {
   int column_step_px = 2;          // columns sampled when looking for the lowest segment
   int min_e_columns = 2;           // a segment joins E when it is the lowest in at least this many columns
-  double min_e_share = 0.1;        // ... and in at least this share of the columns it spans
   double coterm_px = 6.0;          // endpoints closer than this: co-terminating
   double border_margin_px = 3.0;   // endpoints this close to the image edge touch the border
   double max_range_m = 8.0;        // the free region is cut at this floor distance from the camera

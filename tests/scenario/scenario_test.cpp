@@ -91,6 +91,29 @@ TEST(Seed001, BartStopsInFrontOfTheBoxAndGoesOnWhenItIsRemoved) {
   EXPECT_TRUE(stopped_and_resumed);
 }
 
+// The low barrier with eight noise seeds: its stereo scale paired its parallel edges with their
+// neighbours and moved it 9 cm (seeds 4 and 8 swung into it; seed 3 stood blocked). Every run now
+// reaches the goal without touching it.
+TEST(LowBarrier, JohnnieReachesTheGoalWithEveryNoiseSeed) {
+  auto s = LoadShippedScenario("johnnie-low-barrier");
+  ASSERT_TRUE(s) << s.error;
+  auto robot = LoadRobotModel(s.value->robot_model);
+  ASSERT_TRUE(robot) << robot.error;
+  for (unsigned long seed = 1; seed <= 8; ++seed) {
+    Scenario sc = *s.value;
+    sc.noise.seed = seed;
+    std::string error;
+    RunnerOptions o;
+    o.images_in_snapshot = false;
+    Runner runner(sc, *robot.value, o, MakeSourceFactory("guidance", &error, kHeadlessBudgetNodes));
+    while (runner.Tick()) {
+    }
+    const RunResult r = runner.Result();
+    EXPECT_TRUE(r.collisions.empty()) << "seed " << seed;
+    EXPECT_EQ(r.outcome, "reached_goal") << "seed " << seed;
+  }
+}
+
 // A wall across the whole area: its base spans the image from side to side like the area's edge (a
 // dark one is even taken for the boundary band). The robot stops in front of it, naming it, and no
 // foothold comes nearer than 5 cm to its face.
