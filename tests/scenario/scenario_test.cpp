@@ -15,9 +15,11 @@
 namespace sim {
 namespace {
 
-RunResult RunShipped(const std::string& name, Scenario* scenario_out = nullptr) {
+// noise_seed 0: the scenario's own.
+RunResult RunShipped(const std::string& name, Scenario* scenario_out = nullptr, unsigned long noise_seed = 0) {
   auto s = LoadShippedScenario(name);
   EXPECT_TRUE(s) << s.error;
+  if (s && noise_seed > 0) s.value->noise.seed = noise_seed;
   auto r = LoadRobotModel(s.value->robot_model);
   EXPECT_TRUE(r) << r.error;
   std::string error;
@@ -95,20 +97,8 @@ TEST(Seed001, BartStopsInFrontOfTheBoxAndGoesOnWhenItIsRemoved) {
 // neighbours and moved it 9 cm (seeds 4 and 8 swung into it; seed 3 stood blocked). Every run now
 // reaches the goal without touching it.
 TEST(LowBarrier, JohnnieReachesTheGoalWithEveryNoiseSeed) {
-  auto s = LoadShippedScenario("johnnie-low-barrier");
-  ASSERT_TRUE(s) << s.error;
-  auto robot = LoadRobotModel(s.value->robot_model);
-  ASSERT_TRUE(robot) << robot.error;
   for (unsigned long seed = 1; seed <= 8; ++seed) {
-    Scenario sc = *s.value;
-    sc.noise.seed = seed;
-    std::string error;
-    RunnerOptions o;
-    o.images_in_snapshot = false;
-    Runner runner(sc, *robot.value, o, MakeSourceFactory("guidance", &error, kHeadlessBudgetNodes));
-    while (runner.Tick()) {
-    }
-    const RunResult r = runner.Result();
+    const RunResult r = RunShipped("johnnie-low-barrier", nullptr, seed);
     EXPECT_TRUE(r.collisions.empty()) << "seed " << seed;
     EXPECT_EQ(r.outcome, "reached_goal") << "seed " << seed;
   }
