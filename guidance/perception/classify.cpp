@@ -47,6 +47,7 @@ struct Profile {
   std::vector<double> t, z;  // profile corners: riser tops (t_k, z_k); t.back() = t_end when complete
   int edges = 0;           // clusters consumed after the base (a hidden riser below the base counts)
   bool complete = false;   // the last consumed edge closed the top (even count)
+  bool interrupted = false;  // an edge above the last consumed one does not span its width: more above, unmeasured
   double ext_lo = 1e18, ext_hi = -1e18;  // extent along d of all consumed edges
   std::vector<EdgeUse> uses;
   double support = 0.0;    // px of segments explained
@@ -135,6 +136,7 @@ Profile BuildProfile(const View& view, const Segments& S, const std::vector<Floo
     P.edges = 1;
   }
   const Eigen::Vector3d n3(P.nrm.x(), P.nrm.y(), 0);
+  double below_lo = P.lo, below_hi = P.hi;  // along d: the base, then the last riser's top edge
   for (size_t k = 0; k < clusters.size(); ++k) {
     const bool riser_top = ((k + hidden) % 2 == 0);
     double acc = 0, w = 0;
@@ -158,6 +160,16 @@ Profile BuildProfile(const View& view, const Segments& S, const std::vector<Floo
       uses.push_back({j, *A, *B, EdgeUse::Kind::kHorizontal});
     }
     if (!ok || w <= 0) break;
+    if (riser_top) {
+      double a = 1e18, b = -1e18;
+      for (const auto& u : uses) a = std::min({a, P.d.dot(u.p0_F.head<2>()), P.d.dot(u.p1_F.head<2>())}), b = std::max({b, P.d.dot(u.p0_F.head<2>()), P.d.dot(u.p1_F.head<2>())});
+      const double overlap = std::min(b, below_hi) - std::max(a, below_lo);
+      if (overlap < o.riser_overlap * std::min(b - a, below_hi - below_lo)) {
+        P.interrupted = true;
+        break;
+      }
+      below_lo = a, below_hi = b;
+    }
     const double val = acc / w;
     if (riser_top) {
       if (val - z < o.min_rise_m || val > o.max_height_m || val > view.c_F.z() - o.min_rise_m) break;
@@ -176,7 +188,7 @@ Profile BuildProfile(const View& view, const Segments& S, const std::vector<Floo
       P.uses.push_back(u);
     }
   }
-  P.complete = P.edges >= 2 && P.edges % 2 == 0;
+  P.complete = P.edges >= 2 && P.edges % 2 == 0 && !P.interrupted;
   // Profile corners: replace each riser's t by the tread start, and append the end.
   if (P.complete) P.t.push_back(t);
   return P;

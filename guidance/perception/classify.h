@@ -20,6 +20,10 @@ struct ClassifyOptions {
   double rect_angle_rad = 0.12;      // base edges this close to parallel or orthogonal form a rectangle
   double collinear_offset_m = 0.02;  // base pieces of one side lie this close to one line
   double same_edge_px = 1.5;         // parallel lines closer than this (along the profile) are one edge
+  // A riser's top edge spans the width its base (or the riser below) spans: along the side it overlaps
+  // the one below by at least this fraction of the shorter. A staircase's side face has its treads'
+  // edges one after the other along the base instead.
+  double riser_overlap = 0.5;        // 1
   double min_rise_m = 0.01;          // smaller height steps are not steps
   double min_depth_m = 0.012;        // smaller depth steps are not treads
   double max_length_m = 3.0;         // larger reconstructions are rejected

@@ -249,3 +249,20 @@ TEST(Stereo, AScaleThatDisagreesWithTheFloorIsNotFused) {
   EXPECT_LT(worst_gated, 0.015);
   EXPECT_GT(worst_ungated, 0.03);
 }
+
+// A staircase seen from its side: its side face's top edges are parallel to its base at rising heights,
+// like a staircase's front, but each spans a different part of the base. Not a staircase climbed from
+// here, not a barrier: its side, to walk around.
+TEST(Classify, AStaircaseSeenFromItsSideIsNoStaircase) {
+  for (const double x : {1.8, 2.2, 2.6}) {
+    const auto truth = Stairs(x + 0.55, -0.7, 90, 1.1, {{0.353, 0.055}, {0.315, 0.080}, {0.708, 0.053}});
+    const gp::Observation obs = See(truth);
+    ASSERT_FALSE(obs.obstacles.empty()) << x;
+    double nearest = 1e9;
+    for (const auto& o : obs.obstacles) {
+      EXPECT_EQ(o.cls, guidance::ObstacleClass::kGoAround) << x << " " << obs.models[0].note;
+      nearest = std::min(nearest, gp::BaseDistance(o));
+    }
+    EXPECT_NEAR(nearest, x, 0.03);
+  }
+}
