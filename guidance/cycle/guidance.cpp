@@ -369,6 +369,7 @@ StepCommand Guidance::NextStep(Foot stance, CycleTiming* timing) {
   const double db = robot_.margins.delta_b, da = robot_.margins.delta_a;
   const double scale = db + da > length ? length / (db + da) : 1.0;
   c.lift_run = db * scale, c.lower_run = da * scale;
+  if (s.vertical_lift) c.lift_run = 0.0, c.lower_run = std::min(da, length);  // SwingProfile's vertical lift
   planned_length_ = s.primitive_index >= 0 && s.primitive_index < static_cast<int>(robot_.primitives.size())
                         ? robot_.primitives[s.primitive_index].length
                         : s.pose.x;

@@ -1532,6 +1532,15 @@ PlanResult Run(const PlanRequest& req, const RobotModel& robot, const PlannerOpt
   }
   Deadline dl{t0, req.deadline_ms, std::max(1, options.deadline_check_interval)};
   res = body(pb, dl);
+  // Which swings need the lift straight up (the search keeps only whether a swing is clear).
+  Foothold last[2] = {pb.root.stance, pb.root.swing};  // indexed by the foot, below
+  const Foot stance_foot = req.stance;
+  for (PlannedStep& st : res.steps) {
+    Foothold& from = last[st.foot == stance_foot ? 0 : 1];
+    const Foothold to{st.pose, st.z, st.surface};
+    st.vertical_lift = pb.checker->CheckSwing(from, to, st.clearance).vertical_lift;
+    from = to;
+  }
   res.planning_ms = MsSince(t0);
   return res;
 }

@@ -71,6 +71,7 @@ struct PlannedStep {
   double clearance = 0.0;   // m, c of the primitive
   double apex_z = 0.0;      // m, sole height at the top of the swing (SwingProfile)
   int surface = -1;         // -1 floor, else 1000 * staircase id + tread index
+  bool vertical_lift = false;  // the swing lifts straight up (SwingResult::vertical_lift)
 };
 
 struct PlanResult {

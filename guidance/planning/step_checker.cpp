@@ -183,9 +183,9 @@ Polygon2 ConvexHull(Polygon2 pts) {
 }
 
 std::vector<SweepPose> SwingProfile(const Foothold& from, const Foothold& to, double apex_z,
-                                    const SecurityMargins& m) {
+                                    const SecurityMargins& m, bool vertical_lift) {
   const double L = (to.pose.p() - from.pose.p()).norm();
-  const double db = std::max(m.delta_b, 0.0), da = std::max(m.delta_a, 0.0);
+  const double db = vertical_lift ? 0.0 : std::max(m.delta_b, 0.0), da = std::max(m.delta_a, 0.0);
   double ub = 0.5, ua = 0.5;  // fractions of the travel where the rise ends and the descent begins
   if (L > 1e-9 && db + da > 0) {
     const double scale = std::min(1.0, L / (db + da));
@@ -381,6 +381,18 @@ SwingResult StepChecker::CheckSwing(const Foothold& from, const Foothold& to, do
     r.refusal = {RefusalKind::kLimit, -1, "", "rise " + Fmt(rise) + " m over max_rise " + Fmt(lim.max_rise) + " m"};
     return r;
   }
+  // A staircase is known from its front only (side views move none of its faces): a foot enters it
+  // from in front of its first riser, never over its side, where a tread mapped short hides a higher one.
+  if (to.surface >= 0 && (from.surface < 0 || from.surface / 1000 != to.surface / 1000)) {
+    for (const Solid& s : solids_) {
+      if (s.cls != ObstacleClass::kStairs || s.id != to.surface / 1000 || s.part != 0) continue;
+      const Eigen::Vector2d q = s.frame.Inverse().Apply(from.pose.p());
+      if (q.x() >= s.xmin || q.y() < s.ymin || q.y() > s.ymax) {
+        r.refusal = {RefusalKind::kSwing, s.id, "", "foot enters staircase " + std::to_string(s.id) + " over its side"};
+        return r;
+      }
+    }
+  }
   const double ca = std::cos(from.pose.yaw), sa = std::sin(from.pose.yaw);
   const double cb = std::cos(to.pose.yaw), sb = std::sin(to.pose.yaw);
   const SmallPoly corridor = HullOf(RectCS(from.pose.p(), ca, sa, robot_.foot.length, robot_.foot.width),
@@ -448,31 +460,45 @@ SwingResult StepChecker::CheckSwing(const Foothold& from, const Foothold& to, do
   // it: its lift is checked against the raw solids, the rest of the swing with the margins as ever.
   bool start_in_margin = false;
   for (const Solid& s : solids_) start_in_margin = start_in_margin || (s.z_top > from.z + options_.limit_tolerance && Touches(start_sole, s));
-  const std::vector<SweepPose> profile = SwingProfile(from, to, r.apex_z, robot_.margins);
-  const double skin = options_.sweep_skin;
-  for (size_t i = 0; i + 1 < profile.size(); ++i) {
-    for (int k = 0; k < pieces; ++k) {
-      auto lerp = [&](double u) {
-        const SweepPose &a = profile[i], &c = profile[i + 1];
-        return SweepPose{a.x + u * (c.x - a.x), a.y + u * (c.y - a.y), a.z + u * (c.z - a.z) + skin,
-                         a.yaw + u * (c.yaw - a.yaw)};
-      };
-      SweepPose p0 = lerp(static_cast<double>(k) / pieces), p1 = lerp(static_cast<double>(k + 1) / pieces);
-      const double mid_yaw = 0.5 * (p0.yaw + p1.yaw);
-      p0.yaw = p1.yaw = mid_yaw;
-      const CollisionWorld& world = i == 0 && start_in_margin ? *raw_world_ : *world_;
-      const SweepHit hit = world.SweepSegment(p0, p1, 0.5 * robot_.foot.length + grow,
-                                                0.5 * robot_.foot.width + grow, robot_.foot.height);
-      if (hit.hit) {
-        r.refusal = {RefusalKind::kSwing, hit.id, "",
-                     "swing foot hits obstacle " + std::to_string(hit.id) +
-                         (hit.part > 0 ? " (step " + std::to_string(hit.part + 1) + ")" : std::string()) +
-                         " in phase " + (i == 0 ? "lift" : (i + 2 == profile.size() ? "set-down" : "transfer"))};
-        return r;
+  auto HitsStairs = [&](int id) {
+    return std::any_of(solids_.begin(), solids_.end(), [&](const Solid& s) { return s.id == id && s.cls == ObstacleClass::kStairs; });
+  };
+  // Sweeps one profile; the refusal of its first hit (empty when none) and whether it was the lift
+  // against a staircase (before a barrier the foot keeps Delta_b, seed 001 Fig. 3, and lifts over it).
+  auto sweep = [&](bool vertical_lift) -> std::pair<Refusal, bool> {
+    const std::vector<SweepPose> profile = SwingProfile(from, to, r.apex_z, robot_.margins, vertical_lift);
+    const double skin = options_.sweep_skin;
+    for (size_t i = 0; i + 1 < profile.size(); ++i) {
+      for (int k = 0; k < pieces; ++k) {
+        auto lerp = [&](double u) {
+          const SweepPose &a = profile[i], &c = profile[i + 1];
+          return SweepPose{a.x + u * (c.x - a.x), a.y + u * (c.y - a.y), a.z + u * (c.z - a.z) + skin,
+                           a.yaw + u * (c.yaw - a.yaw)};
+        };
+        SweepPose p0 = lerp(static_cast<double>(k) / pieces), p1 = lerp(static_cast<double>(k + 1) / pieces);
+        const double mid_yaw = 0.5 * (p0.yaw + p1.yaw);
+        p0.yaw = p1.yaw = mid_yaw;
+        const CollisionWorld& world = i == 0 && start_in_margin ? *raw_world_ : *world_;
+        const SweepHit hit = world.SweepSegment(p0, p1, 0.5 * robot_.foot.length + grow,
+                                                  0.5 * robot_.foot.width + grow, robot_.foot.height);
+        if (hit.hit)
+          return {Refusal{RefusalKind::kSwing, hit.id, "",
+                          "swing foot hits obstacle " + std::to_string(hit.id) +
+                              (hit.part > 0 ? " (step " + std::to_string(hit.part + 1) + ")" : std::string()) +
+                              " in phase " + (i == 0 ? "lift" : (i + 2 == profile.size() ? "set-down" : "transfer"))},
+                  i == 0 && HitsStairs(hit.id)};
       }
     }
+    return {Refusal{}, false};
+  };
+  // The lift over Delta_b; when that lift hits a riser, straight up (nothing stands over the sole itself).
+  auto [refusal, in_lift] = sweep(false);
+  if (in_lift && sweep(true).first.detail.empty()) {
+    refusal = {};
+    r.vertical_lift = true;
   }
-  r.ok = true;
+  r.ok = refusal.detail.empty();
+  r.refusal = std::move(refusal);
   return r;
 }
 

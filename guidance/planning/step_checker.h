@@ -65,6 +65,9 @@ struct StanceResult {
 struct SwingResult {
   bool ok = false;
   double apex_z = 0.0;  // m, sole height at the top of the swing (highest obstacle under the path + c)
+  // The lift rises straight up (lift run 0): the one over Delta_b hit the staircase the foot stands
+  // close to (a toe near the riser it is to climb, set there before the map moved that riser).
+  bool vertical_lift = false;
   Refusal refusal;
 };
 
@@ -72,8 +75,9 @@ struct SwingResult {
 // rises linearly from z_start to apex_z over the first Delta_b of horizontal travel, stays at apex_z, and
 // sets down over the last Delta_a (both scaled down together when the step is shorter than their sum);
 // yaw turns in proportion to the travel. Returns the profile's corner points (sole centre poses).
+// vertical_lift: the rise takes no travel (Delta_b = 0); the set-down is as before.
 std::vector<SweepPose> SwingProfile(const Foothold& from, const Foothold& to, double apex_z,
-                                    const SecurityMargins& margins);
+                                    const SecurityMargins& margins, bool vertical_lift = false);
 
 class StepChecker {
  public:

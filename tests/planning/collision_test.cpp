@@ -123,6 +123,63 @@ TEST(StepChecker, SwingOverBarrierNeedsClearanceAndRoom) {
   EXPECT_EQ(out.refusal.detail.find("passes over"), std::string::npos) << out.refusal.detail;
 }
 
+// A staircase is known from its front: a foot steps onto it from in front of its first riser, never over
+// its side (seen from the side, a tread mapped short hides a higher one: generated-johnnie-9 swung into
+// its top tread from beside it). Between its treads, and from them, the feet move as the climb needs.
+TEST(StepChecker, AStaircaseIsEnteredAcrossItsFirstRiserOnly) {
+  const RobotModel j = Johnnie();
+  CheckOptions o;
+  o.k_sigma = 0;
+  const StepChecker c({Stairs(5, 1.0, 0.0, 1.0, {{0.3, 0.06}, {0.3, 0.06}, {0.6, 0.06}})}, {}, j, o);
+  const Foothold front = c.CheckStance({1.0 - 0.11 - 0.10, 0.2, 0.0}).foothold;
+  const Foothold tread1 = c.CheckStance({1.0 + 0.145, 0.2, 0.0}).foothold;
+  ASSERT_EQ(tread1.surface, 5000);
+  SwingResult r = c.CheckSwing(front, tread1, 0.05);
+  EXPECT_TRUE(r.ok) << r.refusal.detail;
+  // From the floor beside tread 1 onto it: refused, naming the staircase.
+  const Foothold beside = c.CheckStance({1.0 + 0.145, 0.5 + 0.06 + 0.03, 0.0}).foothold;
+  ASSERT_EQ(beside.surface, -1);
+  r = c.CheckSwing(beside, c.CheckStance({1.0 + 0.145, 0.3, 0.0}).foothold, 0.05);
+  EXPECT_FALSE(r.ok);
+  EXPECT_EQ(r.refusal.kind, RefusalKind::kSwing);
+  EXPECT_EQ(r.refusal.obstacle_id, 5);
+  EXPECT_NE(r.refusal.detail.find("over its side"), std::string::npos) << r.refusal.detail;
+  // From in front but beyond its side (diagonally onto it): refused too.
+  EXPECT_FALSE(c.CheckSwing(c.CheckStance({1.0 - 0.11 - 0.03, 0.75, 0.0}).foothold, tread1, 0.05).ok);
+  // Tread to tread, and down from tread 1 to the floor in front: as before.
+  const Foothold tread2 = c.CheckStance({1.3 + 0.145, 0.2, 0.0}).foothold;
+  EXPECT_TRUE(c.CheckSwing(tread1, tread2, 0.05).ok);
+  EXPECT_TRUE(c.CheckSwing(tread1, front, 0.05).ok);
+}
+
+// A toe close to the riser it is to climb (set down before the map moved that riser 1 cm nearer): the lift
+// over Delta_b (0.05) would drive it into the riser; straight up it is clear, and the result says so (the
+// guidance then commands a lift run of 0). Farther back the lift keeps its run.
+TEST(StepChecker, AToeAtTheRiserLiftsStraightUp) {
+  const RobotModel j = Johnnie();
+  CheckOptions o;
+  o.k_sigma = 0;
+  const StepChecker c({Stairs(5, 1.0, 0.0, 1.0, {{0.3, 0.06}, {0.3, 0.06}, {0.6, 0.06}})}, {}, j, o);
+  const Foothold tread2 = c.CheckStance({1.3 + 0.145, 0.0, 0.0}).foothold;
+  ASSERT_NEAR(tread2.z, 0.12, 1e-12);
+  const Foothold near{{1.3 - 0.012 - 0.11, -0.2, 0.0}, 0.06, 5000};
+  SwingResult r = c.CheckSwing(near, tread2, 0.05);
+  ASSERT_TRUE(r.ok) << r.refusal.detail;
+  EXPECT_TRUE(r.vertical_lift);
+  // The profile it was checked with: straight up, then across at the apex.
+  const auto p = SwingProfile(near, tread2, r.apex_z, j.margins, true);
+  ASSERT_GE(p.size(), 3u);
+  EXPECT_DOUBLE_EQ(p[1].x, p[0].x);
+  EXPECT_DOUBLE_EQ(p[1].z, r.apex_z);
+  // The diagonal lift alone hits the riser.
+  const auto diagonal = SwingProfile(near, tread2, r.apex_z, j.margins);
+  EXPECT_GT(diagonal[1].x, diagonal[0].x + 0.04);
+  const Foothold back{{1.0 + 0.13, -0.2, 0.0}, 0.06, 5000};
+  r = c.CheckSwing(back, tread2, 0.05);
+  ASSERT_TRUE(r.ok) << r.refusal.detail;
+  EXPECT_FALSE(r.vertical_lift);
+}
+
 // A foot that stands within a box's margin (eps1 = 0.02; the map moved the box after the foot was set
 // down) may lift out of it: away from the box the swing passes, its lift checked against the raw box.
 // Toward the box or landing in the margin it is refused as ever.

@@ -125,6 +125,12 @@ inline double ProfileZ(double u, double L, double z0, double z1, double apex, co
   return apex;
 }
 
+// The robot as a planned step swings it: a vertical lift has no lift run (Delta_b = 0).
+inline RobotModel AsSwung(RobotModel r, bool vertical_lift) {
+  if (vertical_lift) r.margins.delta_b = 0.0;
+  return r;
+}
+
 inline Violation CheckSwingIndependent(const Pose2& a, double za, const Pose2& b, double zb, double apex,
                                        const std::vector<RawSolid>& solids, const RobotModel& robot,
                                        int samples = 400) {

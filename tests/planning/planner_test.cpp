@@ -64,7 +64,8 @@ struct Walker {
     const auto solids = testing::RawSolids(req.obstacles);
     const double floor_z = -stance_z;
     const auto st = testing::CheckStanceIndependent(s.pose, s.z, floor_z, solids, robot.foot);
-    const auto sw = testing::CheckSwingIndependent(*req.swing_pose, *req.swing_z, s.pose, s.z, s.apex_z, solids, robot);
+    const auto sw = testing::CheckSwingIndependent(*req.swing_pose, *req.swing_z, s.pose, s.z, s.apex_z, solids,
+                                                   testing::AsSwung(robot, s.vertical_lift));
     if (st.any || sw.any) {
       failure = st.what + sw.what;
       return false;

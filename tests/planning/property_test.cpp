@@ -84,7 +84,7 @@ TEST(Property, NoReturnedSequenceCollidesOrStraddles) {
     for (const PlannedStep& s : res.steps) {
       const auto st = testing::CheckStanceIndependent(s.pose, s.z, 0.0, solids, r.foot);
       ASSERT_FALSE(st.any) << "case " << i << " (" << r.name << ") step " << s.primitive << ": " << st.what;
-      const auto sw = testing::CheckSwingIndependent(swing, swing_z, s.pose, s.z, s.apex_z, solids, r, 120);
+      const auto sw = testing::CheckSwingIndependent(swing, swing_z, s.pose, s.z, s.apex_z, solids, testing::AsSwung(r, s.vertical_lift), 120);
       ASSERT_FALSE(sw.any) << "case " << i << " (" << r.name << ") step " << s.primitive << ": " << sw.what;
       for (const auto& c : testing::FootRect(s.pose, r.foot)) {
         if (!req.area_F.empty()) {
