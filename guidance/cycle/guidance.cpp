@@ -195,6 +195,7 @@ CycleTiming Guidance::OnFrame(const Frame& frame) {
   for (Obstacle& o : UnexplainedBoundary(obs)) m.obstacles.push_back(std::move(o));
   m.visible_F = VisibleFloor(frame);
   m.free_region_F = obs.free_region;
+  m.held_F = obs.rejected_F;
   for (const auto& e : obs.boundary_F) m.boundary_F.insert(m.boundary_F.end(), {e[0], e[1]});
   map_.Update(m);
   plan_outdated_from_ = OutdatedFrom();

@@ -231,7 +231,8 @@ MapUpdateStats LocalMap::Update(const MapObservation& obs) {
     if (o.length < 0 || o.width < 0 || o.height < 0 || o.sigma_pos < 0 || o.sigma_size < 0 || o.sigma_yaw < 0)
       throw std::invalid_argument("map: observation with a negative size or sigma");
   }
-  if (!FinitePolygon(obs.visible_F) || !FinitePolygon(obs.free_region_F) || !FinitePolygon(obs.boundary_F))
+  if (!FinitePolygon(obs.visible_F) || !FinitePolygon(obs.free_region_F) || !FinitePolygon(obs.boundary_F) ||
+      !std::all_of(obs.held_F.begin(), obs.held_F.end(), FinitePolygon))
     throw std::invalid_argument("map: non-finite polygon vertex");
 
   MapUpdateStats stats;
@@ -410,7 +411,20 @@ MapUpdateStats LocalMap::Update(const MapObservation& obs) {
   // Tracks not confirmed although their place was in view: seen empty again.
   std::vector<Obstacle> kept;
   std::vector<TrackState> kept_state;
+  std::vector<Polygon2> settled_stairs_F;
+  for (size_t i = 0; i < obstacles_.size(); ++i)
+    if (obstacles_[i].cls == ObstacleClass::kStairs && state_[i].full_views >= options_.settled_views)
+      settled_stairs_F.push_back(Footprint(obstacles_[i]));
   for (size_t i = 0; i < obstacles_.size(); ++i) {
+    // A partly seen go-around track centred on a settled staircase is an earlier view of it (its first
+    // riser taken for a wall's face from afar): objects do not stand inside one another.
+    if (obstacles_[i].cls == ObstacleClass::kGoAround && !obstacles_[i].fully_visible &&
+        std::any_of(settled_stairs_F.begin(), settled_stairs_F.end(),
+                    [&](const Polygon2& f) { return PointInPolygon(f, obstacles_[i].pose.p()); })) {
+      ++stats.removed;
+      stats.removed_ids.push_back(obstacles_[i].id);
+      continue;
+    }
     if (!matched[i]) {
       const Polygon2 fp = Footprint(obstacles_[i]);
       const bool in_view = std::all_of(fp.begin(), fp.end(), [&](const Eigen::Vector2d& c) {
@@ -429,8 +443,12 @@ MapUpdateStats LocalMap::Update(const MapObservation& obs) {
       // seen reads as a thin go_around): close up, below the camera, its far edge reads as the boundary
       // and its ends as slivers, and walking on over a barrier taken for gone means walking into it.
       const bool barrier = obstacles_[i].cls == ObstacleClass::kStepOver || obstacles_[i].height <= options_.low_height;
+      // Something seen there, not understood: walking into a track taken for gone is worse than one kept.
+      const bool held = std::any_of(obs.held_F.begin(), obs.held_F.end(), [&](const Polygon2& h) {
+        return ConvexDistance(fp, h) <= options_.view_margin;
+      });
       if (in_view && seen_free) state_[i].misses = std::max(state_[i].misses + 1, options_.misses_to_remove);
-      else if (in_view && !settled_stairs && !barrier) ++state_[i].misses;
+      else if (in_view && !settled_stairs && !barrier && !held) ++state_[i].misses;
       if (state_[i].misses >= options_.misses_to_remove) {
         ++stats.removed;
         stats.removed_ids.push_back(obstacles_[i].id);

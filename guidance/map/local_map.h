@@ -70,6 +70,9 @@ struct MapObservation {
   // Tracks seen where they are but not measured (a view over them too poor to fuse): they count as
   // matched, so they are not taken for gone, and nothing of them changes.
   std::vector<int> confirmed_ids;
+  // Places where something was seen but not understood (perception's rejected hypotheses): a track
+  // touching one is not confirmed, but not missed either.
+  std::vector<Polygon2> held_F;
 };
 
 struct MapUpdateStats {

@@ -195,6 +195,8 @@ Observation Perceive(const Frame& frame, const RobotModel& robot, const Percepti
     }
     obs.messages.push_back("hypothesis " + it->note);
     if (it->edge_like) obs.edge_like_F.push_back(NearFace(it->obstacle, view.c_F.head<2>()));
+    else if (it->nearest_distance <= o.classify.max_range_m)
+      obs.rejected_F.push_back(RectangleCorners(it->obstacle.pose.p(), it->obstacle.pose.yaw, it->obstacle.length, it->obstacle.width));
     rejected.push_back(std::move(*it));
     it = models.erase(it);
   }

@@ -71,6 +71,9 @@ struct Observation {
   // Near faces (on the floor, S_F) of hypotheses rejected as edge-like: the area's edge, or something
   // wider than the view. Perception cannot tell which; the guidance, knowing the area, can.
   std::vector<std::array<Eigen::Vector2d, 2>> edge_like_F;
+  // Footprints (S_F) of the other rejected hypotheses within range: edges of something that is there but
+  // not understood (a dark barrier whose top is not told from its front). Not an obstacle, not floor.
+  std::vector<Polygon2> rejected_F;
   StageTiming timing;
   double blur_sigma_px = 0.0;                     // estimated edge blur of the left image
   double mean_gray = 0.0;

@@ -331,6 +331,33 @@ TEST(LocalMap, AMissedBarrierGoesOnlyWhenSeenAsFloor) {
   EXPECT_TRUE(map.obstacles().empty());
 }
 
+// A place where perception saw edges it could not make an object of (a dark barrier whose top face is
+// not told from its front) holds the track there: missed, it would be walked into.
+TEST(LocalMap, ATrackWhereSomethingUnexplainedIsSeenIsNotMissed) {
+  MapOptions opt;
+  opt.misses_to_remove = 2;
+  LocalMap map(opt);
+  MapObservation a;
+  a.obstacles = {Obs(1.0, 0.0, 0.0, 0.01), Obs(1.0, 1.5, 0.0, 0.01)};
+  a.visible_F = Rect(0.3, 3, -2, 2);
+  map.Update(a);
+  ASSERT_EQ(map.obstacles().size(), 2u);
+  ASSERT_GT(map.obstacles()[0].height, map.options().low_height);
+  MapObservation held;
+  held.visible_F = a.visible_F;
+  held.held_F = {Rect(0.78, 0.79, -0.3, 0.3)};  // a sliver on the first track's near face
+  for (int i = 0; i < 10; ++i) map.Update(held);
+  ASSERT_EQ(map.obstacles().size(), 1u);  // the second, with nothing seen at its place, is gone
+  EXPECT_NEAR(map.obstacles()[0].pose.y, 0.0, 1e-12);
+  // Floor seen over it removes it all the same.
+  held.free_region_F = Rect(0.3, 3, -2, 2);
+  EXPECT_EQ(map.Update(held).removed, 1);
+  // Non-finite held places are refused, nothing applied.
+  MapObservation bad;
+  bad.held_F = {{{0, 0}, {std::nan(""), 1}, {1, 1}}};
+  EXPECT_THROW(map.Update(bad), std::invalid_argument);
+}
+
 TEST(LocalMap, KeepsOutOfViewRemovesWhenSeenEmpty) {
   MapOptions opt;
   opt.misses_to_remove = 2;
@@ -366,6 +393,37 @@ TEST(LocalMap, KeepsOutOfViewRemovesWhenSeenEmpty) {
   free.free_region_F = Rect(1, 3, 1, 3);
   EXPECT_EQ(map.Update(free).removed, 1);
   EXPECT_TRUE(map.obstacles().empty());
+}
+
+// A wall piece mapped from afar where a staircase later settles (its first riser's edge taken for a
+// wall's face, 0.3 m deep and 1 m high): once the staircase is settled the piece goes, since objects do
+// not stand inside one another (generated-johnnie-2015 stood blocked in front of such a piece). A partly
+// seen piece beside the staircase stays, and so does one on a staircase not yet settled.
+TEST(LocalMap, AWallPieceOnASettledStaircaseIsAnEarlierViewOfIt) {
+  LocalMap map;
+  const Obstacle wall = Piece(1.15, 0.3, 1.0, 1.0, 0.005);  // on the first two treads
+  Obstacle beside = Piece(1.15, 0.3, 0.4, 1.0, 0.005);
+  beside.pose.y = -1.0;
+  MapObservation a;
+  a.visible_F = Rect(0.1, 4, -1.5, 1.5);
+  a.obstacles = {wall, beside};
+  map.Update(a);
+  ASSERT_EQ(map.obstacles().size(), 2u);
+  SeeOnce(map, ThreeStepStairs(), Rect(0.1, 4, -1.5, 1.5));
+  ASSERT_EQ(map.obstacles().size(), 3u);  // not settled yet: all kept
+  int removed = 0;
+  for (int i = 1; i < map.options().settled_views; ++i) {
+    MapObservation b;
+    b.visible_F = Rect(0.1, 4, -1.5, 1.5);
+    b.obstacles = {ThreeStepStairs()};
+    b.confirmed_ids = {map.obstacles()[0].id, map.obstacles()[1].id};
+    removed += map.Update(b).removed;
+  }
+  EXPECT_EQ(removed, 1);
+  ASSERT_EQ(map.obstacles().size(), 2u);
+  EXPECT_EQ(map.obstacles()[0].cls, ObstacleClass::kGoAround);
+  EXPECT_NEAR(map.obstacles()[0].pose.y, -1.0, 1e-12);
+  EXPECT_EQ(map.obstacles()[1].cls, ObstacleClass::kStairs);
 }
 
 // A settled staircase seen close up or from the side: a riser read as a wall, a tread with its
