@@ -18,7 +18,8 @@ std::string GuidanceOptions::Validate() const {
   if (!(unmeasured_sigma > 0)) return "unmeasured_sigma: must be > 0";
   if (!(boundary_gain >= 0 && boundary_gain <= 1)) return "boundary_gain: must be in [0, 1]";
   if (!(boundary_max_offset >= 0 && boundary_max_yaw >= 0)) return "boundary_max_*: must be >= 0";
-  if (!(boundary_gate >= 0 && boundary_gate_per_m >= 0)) return "boundary_gate, boundary_gate_per_m: must be >= 0";
+  if (!(boundary_gate >= 0 && boundary_gate_per_m >= 0 && boundary_gate_max >= 0))
+    return "boundary_gate, boundary_gate_per_m, boundary_gate_max: must be >= 0";
   if (!(max_view_range > 0)) return "max_view_range: must be > 0";
   if (!(boundary_explained_distance >= 0)) return "boundary_explained_distance: must be >= 0";
   if (!(unexplained_depth > 0 && unexplained_height > 0)) return "unexplained_depth, unexplained_height: must be > 0";
@@ -204,6 +205,10 @@ CycleTiming Guidance::OnFrame(const Frame& frame) {
   return timing;
 }
 
+double Guidance::BoundaryGate() const {
+  return std::min(options_.boundary_gate + options_.boundary_gate_per_m * walked_since_correction_, options_.boundary_gate_max);
+}
+
 void Guidance::CorrectFromBoundary(const Observation& obs) {
   // Seed 000 section 2: the walking direction is corrected from the seen boundary of the walking
   // area. Each seen edge is matched to the known edge it most likely is; the mean yaw and offset
@@ -233,7 +238,7 @@ void Guidance::CorrectFromBoundary(const Observation& obs) {
     const Eigen::Vector2d t = (q - p).normalized();
     const Eigen::Vector2d nrm(-t.y(), t.x());
     const double off = (p - mid).dot(nrm);  // move the seen edge onto the known one along its normal
-    if (std::abs(off) > options_.boundary_gate + options_.boundary_gate_per_m * walked_since_correction_) continue;
+    if (std::abs(off) > BoundaryGate()) continue;
     sum_yaw += best_dyaw, n_yaw += 1;
     sum_off += off * nrm, n_off += 1;
   }
@@ -314,6 +319,9 @@ StepCommand Guidance::NextStep(Foot stance, CycleTiming* timing) {
   if (mission_.area.size() >= 3) req.area_F = ToFoot(mission_.area);
   req.continuation = continuation_;
   PlannerOptions planner = options_.planner;
+  // The area is where the believed pose puts it: the feet keep inside it by what the odometry can have
+  // drifted since the last correction from the seen boundary.
+  planner.check.area_margin = std::max(planner.check.area_margin, BoundaryGate());
   if (options_.budget_nodes > 0) {
     req.deadline_ms = 0.0;
     planner.max_nodes = static_cast<long>(options_.budget_nodes * limit_scale_);

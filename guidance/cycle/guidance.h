@@ -36,6 +36,9 @@ struct GuidanceOptions {
   // A larger disagreement is a misread edge (far, during a turn), not drift.
   double boundary_gate = 0.03;
   double boundary_gate_per_m = 0.03;
+  // The gate never opens wider than this (m): under half a boundary band's width (0.10 in the simulated
+  // scenes), so that the band's outer edge is not taken for the area's edge after a long walk.
+  double boundary_gate_max = 0.05;
   double max_view_range = 5.0;      // m, the floor seen beyond this is not "seen empty" (map removal)
   // An edge perception took for the walking area's boundary or rejected as edge-like, but farther than
   // this from every known edge of the area, is the near face of something wider than the view (a wall
@@ -83,6 +86,8 @@ class Guidance final : public StepSource {
 
  private:
   void CorrectFromBoundary(const Observation& obs);
+  // What the odometry can have drifted since the last correction (m), at most boundary_gate_max.
+  double BoundaryGate() const;
   MapObservation Plausible(const std::vector<Obstacle>& observed) const;
   std::vector<Obstacle> UnexplainedBoundary(const Observation& obs) const;
   std::array<Polygon2, 2> Feet() const;  // stance and swing foot soles in S_F
