@@ -186,7 +186,7 @@ class Expander {
       return e;
     }
     const Foothold landing = st.foothold;
-    const SwingResult& sw = Swing(s.swing, landing, p.clearance);
+    const SwingResult& sw = Swing(s.swing, landing, p.clearance, s.depth == 0);
     if (!sw.ok) {
       e.refusal = &sw.refusal;
       return e;
@@ -224,15 +224,16 @@ class Expander {
     if (!c.ok) last_stance_.refusal = refusals_[static_cast<size_t>(c.refusal)];
     return last_stance_;
   }
-  const SwingResult& Swing(const Foothold& a, const Foothold& b, double c) {
-    if (!cache_) return ++checks_, last_swing_ = checker_.CheckSwing(a, b, c);
+  // placed: a is where the foot stands now (the root's swing foot).
+  const SwingResult& Swing(const Foothold& a, const Foothold& b, double c, bool placed) {
+    if (!cache_) return ++checks_, last_swing_ = checker_.CheckSwing(a, b, c, placed);
     const double q = options_.key_quantum;
     const EdgeKey k{{Q(a.pose.x, q), Q(a.pose.y, q), Q(a.pose.yaw, q), Q(a.z, q), Q(b.pose.x, q), Q(b.pose.y, q),
-                     Q(b.pose.yaw, q), Q(c, q) * 7919 + Q(b.z, q)}};
+                     Q(b.pose.yaw, q), (Q(c, q) * 7919 + Q(b.z, q)) * 2 + (placed ? 1 : 0)}};
     const auto [i, inserted] = swing_index_.FindOrInsert(k, static_cast<int>(swing_.size()));
     if (inserted) {
       ++checks_;
-      last_swing_ = checker_.CheckSwing(a, b, c);
+      last_swing_ = checker_.CheckSwing(a, b, c, placed);
       swing_.push_back({last_swing_.ok, {{0, 0, 0}, last_swing_.apex_z, -1}, Keep(last_swing_.ok, last_swing_.refusal)});
       return last_swing_;
     }
@@ -1535,10 +1536,11 @@ PlanResult Run(const PlanRequest& req, const RobotModel& robot, const PlannerOpt
   // Which swings need the lift straight up (the search keeps only whether a swing is clear).
   Foothold last[2] = {pb.root.stance, pb.root.swing};  // indexed by the foot, below
   const Foot stance_foot = req.stance;
-  for (PlannedStep& st : res.steps) {
+  for (size_t i = 0; i < res.steps.size(); ++i) {
+    PlannedStep& st = res.steps[i];
     Foothold& from = last[st.foot == stance_foot ? 0 : 1];
     const Foothold to{st.pose, st.z, st.surface};
-    st.vertical_lift = pb.checker->CheckSwing(from, to, st.clearance).vertical_lift;
+    st.vertical_lift = pb.checker->CheckSwing(from, to, st.clearance, i == 0).vertical_lift;
     from = to;
   }
   res.planning_ms = MsSince(t0);

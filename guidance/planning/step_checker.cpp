@@ -373,7 +373,7 @@ StanceResult StepChecker::CheckStance(const Pose2& pose) const {
   return r;
 }
 
-SwingResult StepChecker::CheckSwing(const Foothold& from, const Foothold& to, double clearance) const {
+SwingResult StepChecker::CheckSwing(const Foothold& from, const Foothold& to, double clearance, bool from_placed) const {
   SwingResult r;
   const RobotLimits& lim = robot_.limits;
   const double rise = std::abs(to.z - from.z);
@@ -463,8 +463,9 @@ SwingResult StepChecker::CheckSwing(const Foothold& from, const Foothold& to, do
   auto HitsStairs = [&](int id) {
     return std::any_of(solids_.begin(), solids_.end(), [&](const Solid& s) { return s.id == id && s.cls == ObstacleClass::kStairs; });
   };
-  // Sweeps one profile; the refusal of its first hit (empty when none) and whether it was the lift
-  // against a staircase (before a barrier the foot keeps Delta_b, seed 001 Fig. 3, and lifts over it).
+  // Sweeps one profile; the refusal of its first hit (empty when none) and whether it was a lift that
+  // may go straight up: against a staircase, or from a foot already placed (a planned foot keeps
+  // Delta_b before a barrier, seed 001 Fig. 3, and lifts over it).
   auto sweep = [&](bool vertical_lift) -> std::pair<Refusal, bool> {
     const std::vector<SweepPose> profile = SwingProfile(from, to, r.apex_z, robot_.margins, vertical_lift);
     const double skin = options_.sweep_skin;
@@ -486,7 +487,7 @@ SwingResult StepChecker::CheckSwing(const Foothold& from, const Foothold& to, do
                           "swing foot hits obstacle " + std::to_string(hit.id) +
                               (hit.part > 0 ? " (step " + std::to_string(hit.part + 1) + ")" : std::string()) +
                               " in phase " + (i == 0 ? "lift" : (i + 2 == profile.size() ? "set-down" : "transfer"))},
-                  i == 0 && HitsStairs(hit.id)};
+                  i == 0 && (from_placed || HitsStairs(hit.id))};
       }
     }
     return {Refusal{}, false};

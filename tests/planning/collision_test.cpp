@@ -180,6 +180,23 @@ TEST(StepChecker, AToeAtTheRiserLiftsStraightUp) {
   EXPECT_FALSE(r.vertical_lift);
 }
 
+// The trailing foot behind a barrier it straddles, its toe 1 cm from it (the map moved the barrier after
+// the foot was set down): lifting over Delta_b drives it into the barrier. A planned foothold there is
+// refused (a plan keeps the seed's Delta_b); the foot standing there now lifts straight up and over.
+TEST(StepChecker, AFootAlreadyAtABarrierLiftsStraightUpOutOfIt) {
+  const RobotModel j = Johnnie();
+  const StepChecker c({Box(3, ObstacleClass::kStepOver, 0.3, 0.0, 0.0, 0.04, 0.8, 0.08)}, {}, j, {});
+  const Foothold behind{{0.3 - 0.02 - 0.01 - 0.11, 0.0, 0.0}, 0.0, -1};
+  const Foothold beyond{{0.58, 0.0, 0.0}, 0.0, -1};
+  SwingResult r = c.CheckSwing(behind, beyond, 0.13);
+  EXPECT_FALSE(r.ok);
+  EXPECT_NE(r.refusal.detail.find("lift"), std::string::npos) << r.refusal.detail;
+  r = c.CheckSwing(behind, beyond, 0.13, true);
+  ASSERT_TRUE(r.ok) << r.refusal.detail;
+  EXPECT_TRUE(r.vertical_lift);
+  EXPECT_NEAR(r.apex_z, 0.08 + 0.13, 1e-12);
+}
+
 // A foot that stands within a box's margin (eps1 = 0.02; the map moved the box after the foot was set
 // down) may lift out of it: away from the box the swing passes, its lift checked against the raw box.
 // Toward the box or landing in the margin it is refused as ever.
