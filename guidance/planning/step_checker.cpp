@@ -460,12 +460,10 @@ SwingResult StepChecker::CheckSwing(const Foothold& from, const Foothold& to, do
   // it: its lift is checked against the raw solids, the rest of the swing with the margins as ever.
   bool start_in_margin = false;
   for (const Solid& s : solids_) start_in_margin = start_in_margin || (s.z_top > from.z + options_.limit_tolerance && Touches(start_sole, s));
-  auto HitsStairs = [&](int id) {
-    return std::any_of(solids_.begin(), solids_.end(), [&](const Solid& s) { return s.id == id && s.cls == ObstacleClass::kStairs; });
-  };
-  // Sweeps one profile; the refusal of its first hit (empty when none) and whether it was a lift that
-  // may go straight up: against a staircase, or from a foot already placed (a planned foot keeps
-  // Delta_b before a barrier, seed 001 Fig. 3, and lifts over it).
+  // Sweeps one profile; the refusal of its first hit (empty when none) and whether it was the lift of
+  // a foot already placed, which may go straight up (a planned foot keeps Delta_b, seed 001 Fig. 3:
+  // plans that counted on lifting straight up set toes at risers and barriers, and the next map, a few
+  // mm off, left those feet inside them).
   auto sweep = [&](bool vertical_lift) -> std::pair<Refusal, bool> {
     const std::vector<SweepPose> profile = SwingProfile(from, to, r.apex_z, robot_.margins, vertical_lift);
     const double skin = options_.sweep_skin;
@@ -487,12 +485,12 @@ SwingResult StepChecker::CheckSwing(const Foothold& from, const Foothold& to, do
                           "swing foot hits obstacle " + std::to_string(hit.id) +
                               (hit.part > 0 ? " (step " + std::to_string(hit.part + 1) + ")" : std::string()) +
                               " in phase " + (i == 0 ? "lift" : (i + 2 == profile.size() ? "set-down" : "transfer"))},
-                  i == 0 && (from_placed || HitsStairs(hit.id))};
+                  i == 0 && from_placed};
       }
     }
     return {Refusal{}, false};
   };
-  // The lift over Delta_b; when that lift hits a riser, straight up (nothing stands over the sole itself).
+  // The lift over Delta_b; when a placed foot's lift hits, straight up (nothing stands over the sole itself).
   auto [refusal, in_lift] = sweep(false);
   if (in_lift && sweep(true).first.detail.empty()) {
     refusal = {};

@@ -65,9 +65,8 @@ struct StanceResult {
 struct SwingResult {
   bool ok = false;
   double apex_z = 0.0;  // m, sole height at the top of the swing (highest obstacle under the path + c)
-  // The lift rises straight up (lift run 0): the one over Delta_b hit the staircase the foot stands
-  // close to (a toe near the riser it is to climb, set there before the map moved that riser), or,
-  // from a foot already placed, anything it stands close to.
+  // The lift rises straight up (lift run 0): the foot is placed, and the lift over Delta_b hit what it
+  // stands close to (a toe near the riser it is to climb, set there before the map moved that riser).
   bool vertical_lift = false;
   Refusal refusal;
 };
@@ -91,8 +90,8 @@ class StepChecker {
   StanceResult CheckStance(const Pose2& pose) const;
   // The swing from `from` to `to` with clearance c: step-over and rise limits, then the Bullet sweep (its
   // lift against the raw solids when `from` already lies within a margin). from_placed: the foot stands
-  // there now (not a planned foothold), and may lift straight up out of any obstacle's Delta_b, not only
-  // a staircase's: the map moved after it was set down. Planned footholds keep the seed's Delta_b.
+  // there now (not a planned foothold), and may lift straight up out of an obstacle's Delta_b (the map
+  // moved after it was set down). Planned footholds keep the seed's Delta_b.
   SwingResult CheckSwing(const Foothold& from, const Foothold& to, double clearance, bool from_placed = false) const;
   // The surface under a point without margins (for the current feet, which stand wherever they stand).
   Foothold SurfaceAt(const Pose2& pose) const;

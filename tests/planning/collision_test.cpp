@@ -153,8 +153,9 @@ TEST(StepChecker, AStaircaseIsEnteredAcrossItsFirstRiserOnly) {
 }
 
 // A toe close to the riser it is to climb (set down before the map moved that riser 1 cm nearer): the lift
-// over Delta_b (0.05) would drive it into the riser; straight up it is clear, and the result says so (the
-// guidance then commands a lift run of 0). Farther back the lift keeps its run.
+// over Delta_b (0.05) would drive it into the riser. Planned there, refused; the foot standing there now
+// lifts straight up, and the result says so (the guidance then commands a lift run of 0). Farther back
+// the lift keeps its run.
 TEST(StepChecker, AToeAtTheRiserLiftsStraightUp) {
   const RobotModel j = Johnnie();
   CheckOptions o;
@@ -164,6 +165,9 @@ TEST(StepChecker, AToeAtTheRiserLiftsStraightUp) {
   ASSERT_NEAR(tread2.z, 0.12, 1e-12);
   const Foothold near{{1.3 - 0.012 - 0.11, -0.2, 0.0}, 0.06, 5000};
   SwingResult r = c.CheckSwing(near, tread2, 0.05);
+  EXPECT_FALSE(r.ok);
+  EXPECT_NE(r.refusal.detail.find("lift"), std::string::npos) << r.refusal.detail;
+  r = c.CheckSwing(near, tread2, 0.05, true);
   ASSERT_TRUE(r.ok) << r.refusal.detail;
   EXPECT_TRUE(r.vertical_lift);
   // The profile it was checked with: straight up, then across at the apex.
@@ -175,7 +179,7 @@ TEST(StepChecker, AToeAtTheRiserLiftsStraightUp) {
   const auto diagonal = SwingProfile(near, tread2, r.apex_z, j.margins);
   EXPECT_GT(diagonal[1].x, diagonal[0].x + 0.04);
   const Foothold back{{1.0 + 0.13, -0.2, 0.0}, 0.06, 5000};
-  r = c.CheckSwing(back, tread2, 0.05);
+  r = c.CheckSwing(back, tread2, 0.05, true);
   ASSERT_TRUE(r.ok) << r.refusal.detail;
   EXPECT_FALSE(r.vertical_lift);
 }
