@@ -152,6 +152,19 @@ TEST(StepChecker, AStaircaseIsEnteredAcrossItsFirstRiserOnly) {
   EXPECT_TRUE(c.CheckSwing(tread1, front, 0.05).ok);
 }
 
+// A swing from `from` whose lift over Delta_b hits: refused for a planned foothold, accepted with the
+// lift straight up for the foot standing there. Returns the placed foot's result.
+SwingResult OnlyThePlacedFootLiftsStraightUp(const StepChecker& c, const Foothold& from, const Foothold& to,
+                                             double clearance) {
+  const SwingResult planned = c.CheckSwing(from, to, clearance);
+  EXPECT_FALSE(planned.ok);
+  EXPECT_NE(planned.refusal.detail.find("lift"), std::string::npos) << planned.refusal.detail;
+  const SwingResult placed = c.CheckSwing(from, to, clearance, true);
+  EXPECT_TRUE(placed.ok) << placed.refusal.detail;
+  EXPECT_TRUE(placed.vertical_lift);
+  return placed;
+}
+
 // A toe close to the riser it is to climb (set down before the map moved that riser 1 cm nearer): the lift
 // over Delta_b (0.05) would drive it into the riser. Planned there, refused; the foot standing there now
 // lifts straight up, and the result says so (the guidance then commands a lift run of 0). Farther back
@@ -164,12 +177,7 @@ TEST(StepChecker, AToeAtTheRiserLiftsStraightUp) {
   const Foothold tread2 = c.CheckStance({1.3 + 0.145, 0.0, 0.0}).foothold;
   ASSERT_NEAR(tread2.z, 0.12, 1e-12);
   const Foothold near{{1.3 - 0.012 - 0.11, -0.2, 0.0}, 0.06, 5000};
-  SwingResult r = c.CheckSwing(near, tread2, 0.05);
-  EXPECT_FALSE(r.ok);
-  EXPECT_NE(r.refusal.detail.find("lift"), std::string::npos) << r.refusal.detail;
-  r = c.CheckSwing(near, tread2, 0.05, true);
-  ASSERT_TRUE(r.ok) << r.refusal.detail;
-  EXPECT_TRUE(r.vertical_lift);
+  SwingResult r = OnlyThePlacedFootLiftsStraightUp(c, near, tread2, 0.05);
   // The profile it was checked with: straight up, then across at the apex.
   const auto p = SwingProfile(near, tread2, r.apex_z, j.margins, true);
   ASSERT_GE(p.size(), 3u);
@@ -192,12 +200,7 @@ TEST(StepChecker, AFootAlreadyAtABarrierLiftsStraightUpOutOfIt) {
   const StepChecker c({Box(3, ObstacleClass::kStepOver, 0.3, 0.0, 0.0, 0.04, 0.8, 0.08)}, {}, j, {});
   const Foothold behind{{0.3 - 0.02 - 0.01 - 0.11, 0.0, 0.0}, 0.0, -1};
   const Foothold beyond{{0.58, 0.0, 0.0}, 0.0, -1};
-  SwingResult r = c.CheckSwing(behind, beyond, 0.13);
-  EXPECT_FALSE(r.ok);
-  EXPECT_NE(r.refusal.detail.find("lift"), std::string::npos) << r.refusal.detail;
-  r = c.CheckSwing(behind, beyond, 0.13, true);
-  ASSERT_TRUE(r.ok) << r.refusal.detail;
-  EXPECT_TRUE(r.vertical_lift);
+  const SwingResult r = OnlyThePlacedFootLiftsStraightUp(c, behind, beyond, 0.13);
   EXPECT_NEAR(r.apex_z, 0.08 + 0.13, 1e-12);
 }
 
