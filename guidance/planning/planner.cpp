@@ -1533,15 +1533,11 @@ PlanResult Run(const PlanRequest& req, const RobotModel& robot, const PlannerOpt
   }
   Deadline dl{t0, req.deadline_ms, std::max(1, options.deadline_check_interval)};
   res = body(pb, dl);
-  // Which swings need the lift straight up (the search keeps only whether a swing is clear).
-  Foothold last[2] = {pb.root.stance, pb.root.swing};  // indexed by the foot, below
-  const Foot stance_foot = req.stance;
-  for (size_t i = 0; i < res.steps.size(); ++i) {
-    PlannedStep& st = res.steps[i];
-    Foothold& from = last[st.foot == stance_foot ? 0 : 1];
-    const Foothold to{st.pose, st.z, st.surface};
-    st.vertical_lift = pb.checker->CheckSwing(from, to, st.clearance, i == 0).vertical_lift;
-    from = to;
+  // Whether the first swing lifts straight up (the search keeps only whether a swing is clear; only the
+  // foot standing now may lift so, so the later steps never do).
+  if (!res.steps.empty()) {
+    PlannedStep& first = res.steps.front();
+    first.vertical_lift = pb.checker->CheckSwing(pb.root.swing, {first.pose, first.z, first.surface}, first.clearance, true).vertical_lift;
   }
   res.planning_ms = MsSince(t0);
   return res;

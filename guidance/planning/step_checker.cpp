@@ -460,8 +460,8 @@ SwingResult StepChecker::CheckSwing(const Foothold& from, const Foothold& to, do
   // it: its lift is checked against the raw solids, the rest of the swing with the margins as ever.
   bool start_in_margin = false;
   for (const Solid& s : solids_) start_in_margin = start_in_margin || (s.z_top > from.z + options_.limit_tolerance && Touches(start_sole, s));
-  // Sweeps one profile; the refusal of its first hit (empty when none) and whether it was the lift of
-  // a foot already placed, which may go straight up (a planned foot keeps Delta_b, seed 001 Fig. 3:
+  // Sweeps one profile; the refusal of its first hit (empty when none) and whether that hit was the lift
+  // of a foot already placed, which may go straight up (a planned foot keeps Delta_b, seed 001 Fig. 3:
   // plans that counted on lifting straight up set toes at risers and barriers, and the next map, a few
   // mm off, left those feet inside them).
   auto sweep = [&](bool vertical_lift) -> std::pair<Refusal, bool> {
@@ -491,8 +491,8 @@ SwingResult StepChecker::CheckSwing(const Foothold& from, const Foothold& to, do
     return {Refusal{}, false};
   };
   // The lift over Delta_b; when a placed foot's lift hits, straight up (nothing stands over the sole itself).
-  auto [refusal, in_lift] = sweep(false);
-  if (in_lift && sweep(true).first.detail.empty()) {
+  auto [refusal, retry_straight_up] = sweep(false);
+  if (retry_straight_up && sweep(true).first.detail.empty()) {
     refusal = {};
     r.vertical_lift = true;
   }
