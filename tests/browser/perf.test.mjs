@@ -11,6 +11,10 @@ const cfg = config();
 const OPTIONS = {
   obstacles: 20,
   minFps: 30,
+  // WebGL draw calls a frame with the obstacles mapped and in the truth ghost: at most 23 whatever
+  // the obstacle count (each kind of obstacle part is one batch), plus one number label per planned
+  // foothold (12 at most). Drawn one by one (2 to 3 draws per obstacle) they took 121.
+  maxDrawCalls: 40,
   mapWaitMs: 60000,  // ms at most of walking along the rows until all are mapped (about 16 s)
   fpsWindowMs: 5000,
   steps: Number(process.env.WALKGUIDE_PERF_STEPS || 600),
@@ -115,9 +119,11 @@ test(`>= ${OPTIONS.minFps} fps with ${OPTIONS.obstacles} obstacles in the sim an
   await page.waitForFunction(() => window.__walkguide.state.mode === 'stopped', null, { timeout: 10000 });
   const fps = await measure();
   const after = await pageState();
-  report.fps = { fps: +fps.toFixed(1), walkingFps: +walkingFps.toFixed(1), mapObstacles: after.map, truthObstacles: after.truth, truthMapped: after.covered, windowMs: OPTIONS.fpsWindowMs, mapWaitS: mappedS };
-  console.log(`fps ${fps.toFixed(1)} stopped (${walkingFps.toFixed(1)} walking) with ${after.map} obstacles in the map (on ${after.covered} of the true ones; ${s.covered} after ${mappedS.toFixed(1)} s of walking), ${after.truth} in the truth ghost`);
+  const drawCalls = await page.evaluate(() => window.__walkguide.drawCalls());
+  report.fps = { fps: +fps.toFixed(1), walkingFps: +walkingFps.toFixed(1), drawCalls, mapObstacles: after.map, truthObstacles: after.truth, truthMapped: after.covered, windowMs: OPTIONS.fpsWindowMs, mapWaitS: mappedS };
+  console.log(`fps ${fps.toFixed(1)} stopped (${walkingFps.toFixed(1)} walking), ${drawCalls} draw calls a frame, with ${after.map} obstacles in the map (on ${after.covered} of the true ones; ${s.covered} after ${mappedS.toFixed(1)} s of walking), ${after.truth} in the truth ghost`);
   assert.ok(after.truth >= OPTIONS.obstacles, `${after.truth} true obstacles drawn`);
+  assert.ok(drawCalls <= OPTIONS.maxDrawCalls, `${drawCalls} draw calls a frame > ${OPTIONS.maxDrawCalls}`);
   const mapped = `${after.map} obstacles in the map, on ${after.covered} true ones (${s.covered} after ${mappedS.toFixed(1)} s of walking, mode ${after.mode}); not mapped: ${after.unmapped.join(', ')}`;
   assert.ok(after.map >= OPTIONS.obstacles, mapped);
   assert.ok(after.covered >= OPTIONS.obstacles, mapped);

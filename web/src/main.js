@@ -142,6 +142,7 @@ window.__walkguide = {
   cameraFingerprint: () => camera.fingerprint('left'),
   project: (x, y, z = 0) => scene.project(x, y, z),
   memory: () => scene.memoryInfo(),
+  drawCalls: () => scene.drawCalls(),
   plots: () => plots.counts(),
   stale: () => document.body.classList.contains('stale'),
 };

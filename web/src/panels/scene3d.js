@@ -1,7 +1,9 @@
 // Live 3D view: floor and the walking area's black border, the map's obstacles coloured by class with
 // their uncertainty, the sim's truth as a switchable ghost, the feet, the planned footholds numbered
 // in order, the camera's field of view and gaze, the goal. Every three.js object is made once (or
-// taken from a pool that only grows to the largest count seen) and updated in place per state.
+// taken from a pool that only grows to the largest count seen) and updated in place per state. What
+// repeats per obstacle or foothold is batched, one draw call per kind: a software rasteriser spends
+// much of its frame on each call.
 import * as THREE from 'three';
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 
@@ -66,6 +68,120 @@ function setPolyLine(line, pts, z) {
   line.geometry.setDrawRange(0, count);
   line.visible = count >= 2;
   if (line.userData.dashed && count >= 2) line.computeLineDistances();
+}
+
+// Any number of copies of one geometry and material in one draw call: each update clears the batch
+// and adds its instances. The capacity doubles when outgrown (a new InstancedMesh, the old one's
+// buffers freed), so per update nothing is allocated. `owners[i]` is what instance i draws, for picking.
+class InstanceBatch {
+  constructor(scene, geometry, material, { coloured = false, renderOrder = 0 } = {}) {
+    this.scene = scene;
+    this.geometry = geometry;
+    this.material = material;
+    this.coloured = coloured; // per-instance colour (instanceColor times the material's white)
+    this.renderOrder = renderOrder;
+    this.owners = [];
+    this.size = 0;
+    this.mesh = this.makeMesh(16);
+  }
+
+  makeMesh(capacity) {
+    const mesh = new THREE.InstancedMesh(this.geometry, this.material, capacity);
+    mesh.instanceMatrix.setUsage(THREE.DynamicDrawUsage);
+    if (this.coloured) mesh.instanceColor = new THREE.InstancedBufferAttribute(new Float32Array(capacity * 3), 3).setUsage(THREE.DynamicDrawUsage);
+    mesh.count = 0;
+    mesh.visible = false;
+    mesh.renderOrder = this.renderOrder;
+    this.scene.add(mesh);
+    return mesh;
+  }
+
+  clear() {
+    this.size = 0;
+    this.owners.length = 0;
+  }
+
+  add(matrix, owner, colour) {
+    if (this.size === this.mesh.instanceMatrix.count) this.grow();
+    this.mesh.setMatrixAt(this.size, matrix);
+    if (this.coloured) this.mesh.setColorAt(this.size, colour);
+    this.owners[this.size] = owner;
+    this.size += 1;
+  }
+
+  grow() {
+    const old = this.mesh;
+    this.mesh = this.makeMesh(old.instanceMatrix.count * 2);
+    this.mesh.instanceMatrix.array.set(old.instanceMatrix.array);
+    if (this.coloured) this.mesh.instanceColor.array.set(old.instanceColor.array);
+    this.scene.remove(old);
+    old.dispose();
+  }
+
+  commit() {
+    const m = this.mesh;
+    m.count = this.size;
+    m.visible = this.size > 0; // an empty batch issues no draw call
+    m.instanceMatrix.needsUpdate = true;
+    if (this.coloured) m.instanceColor.needsUpdate = true;
+    m.computeBoundingSphere(); // culling, transparency sorting and picking use it
+  }
+}
+
+// The outlines of any number of boxes in one LineSegments: a unit box's edges, transformed on the CPU,
+// written into a position buffer that is reused, its capacity doubled (a new geometry, the old one
+// disposed) when outgrown.
+class EdgeBatch {
+  constructor(scene, edgesGeometry, material) {
+    this.scene = scene;
+    this.template = edgesGeometry.getAttribute('position');
+    this.material = material;
+    this.vertices = 0;
+    this.point = new THREE.Vector3();
+    this.lines = this.makeLines(16 * this.template.count);
+  }
+
+  makeLines(capacity) {
+    const geom = new THREE.BufferGeometry();
+    geom.setAttribute('position', new THREE.BufferAttribute(new Float32Array(capacity * 3), 3).setUsage(THREE.DynamicDrawUsage));
+    geom.setDrawRange(0, 0);
+    const lines = new THREE.LineSegments(geom, this.material);
+    lines.frustumCulled = false; // its bounding sphere is never recomputed
+    lines.visible = false;
+    this.scene.add(lines);
+    return lines;
+  }
+
+  clear() {
+    this.vertices = 0;
+  }
+
+  add(matrix) {
+    const t = this.template;
+    if (this.vertices + t.count > this.lines.geometry.getAttribute('position').count) this.grow();
+    const pos = this.lines.geometry.getAttribute('position');
+    for (let i = 0; i < t.count; i += 1) {
+      const p = this.point.fromBufferAttribute(t, i).applyMatrix4(matrix);
+      pos.setXYZ(this.vertices + i, p.x, p.y, p.z);
+    }
+    this.vertices += t.count;
+  }
+
+  grow() {
+    const old = this.lines;
+    const oldPos = old.geometry.getAttribute('position');
+    this.lines = this.makeLines(oldPos.count * 2);
+    this.lines.geometry.getAttribute('position').array.set(oldPos.array);
+    this.scene.remove(old);
+    old.geometry.dispose();
+  }
+
+  commit() {
+    const g = this.lines.geometry;
+    g.getAttribute('position').needsUpdate = true;
+    g.setDrawRange(0, this.vertices);
+    this.lines.visible = this.vertices > 0;
+  }
 }
 
 // Offsets a simple polygon outward by d (miter join), for the black border band around the area.
@@ -137,7 +253,7 @@ function wantAntialias() {
 
 export class Scene3D {
   constructor() {
-    this.pools = { map: [], truth: [], footholds: [] };
+    this.labels = [];
     this.follow = false;
     this.showTruth = true;
     this.onPick = null;
@@ -172,12 +288,13 @@ export class Scene3D {
     sun.position.set(-3, -5, 8);
     this.scene.add(sun);
 
-    // Shared geometries and materials: pools reference these, so counts stay flat.
+    // Shared geometries and materials: batches and sprites reference these, so counts stay flat.
     this.geo = { box: unitBox(), cyl: unitCylinder(), edges: new THREE.EdgesGeometry(unitBox()) };
     this.mat = {
-      cls: Object.fromEntries(Object.entries(CLASS_COLOURS).map(([k, c]) => [k, new THREE.MeshLambertMaterial({ color: c })])),
+      // White, tinted per instance by the class colour.
+      body: new THREE.MeshLambertMaterial({ color: 0xffffff }),
       clsEdge: new THREE.LineBasicMaterial({ color: 0x111111 }),
-      unc: Object.fromEntries(Object.entries(CLASS_COLOURS).map(([k, c]) => [k, new THREE.MeshBasicMaterial({ color: c, transparent: true, opacity: 0.18, depthWrite: false })])),
+      shell: new THREE.MeshBasicMaterial({ color: 0xffffff, transparent: true, opacity: 0.18, depthWrite: false }),
       truth: new THREE.MeshBasicMaterial({ color: COLOURS.truth, transparent: true, opacity: 0.3, depthWrite: false }),
       truthEdge: new THREE.LineBasicMaterial({ color: COLOURS.truth }),
       stance: new THREE.MeshLambertMaterial({ color: COLOURS.stance }),
@@ -188,6 +305,7 @@ export class Scene3D {
       floor: new THREE.MeshLambertMaterial({ color: COLOURS.floor }),
       border: new THREE.MeshBasicMaterial({ color: COLOURS.border }),
     };
+    this.classColours = Object.fromEntries(Object.entries(CLASS_COLOURS).map(([k, c]) => [k, new THREE.Color(c)]));
     this.numberTextures = [];
 
     // Floor and border: rebuilt only when the scenario's area changes.
@@ -241,9 +359,24 @@ export class Scene3D {
     this.scene.add(this.fov, this.fovFill, this.gaze, this.camBody);
     this.fov.visible = this.fovFill.visible = this.gaze.visible = this.camBody.visible = false;
 
+    // Map obstacles (a box, or a staircase of blocks) with their black edges and translucent
+    // uncertainty shells; the truth ghost's boxes, cylinders and outlines; the footholds' soles.
+    // Translucent batches are sorted as wholes, not per obstacle, so their order is fixed: seen from
+    // above the floor, the volumes standing on it are in front of what lies on it (soles, the field
+    // of view), and a map shell, grown by its uncertainty, around the true obstacle.
+    this.batches = {
+      bodies: new InstanceBatch(this.scene, this.geo.box, this.mat.body, { coloured: true }),
+      edges: new EdgeBatch(this.scene, this.geo.edges, this.mat.clsEdge),
+      shells: new InstanceBatch(this.scene, this.geo.box, this.mat.shell, { coloured: true, renderOrder: 2 }),
+      truthBoxes: new InstanceBatch(this.scene, this.geo.box, this.mat.truth, { renderOrder: 1 }),
+      truthCylinders: new InstanceBatch(this.scene, this.geo.cyl, this.mat.truth, { renderOrder: 1 }),
+      truthEdges: new EdgeBatch(this.scene, this.geo.edges, this.mat.truthEdge),
+      soles: new InstanceBatch(this.scene, this.geo.box, this.mat.foothold),
+    };
+
     this.raycaster = new THREE.Raycaster();
     this.floorPlane = new THREE.Plane(UP, 0);
-    this.tmp = { v: new THREE.Vector3(), v2: new THREE.Vector2(), q: new THREE.Quaternion(), m: new THREE.Matrix4() };
+    this.tmp = { v: new THREE.Vector3(), v2: new THREE.Vector2(), q: new THREE.Quaternion(), m: new THREE.Matrix4(), p: new THREE.Vector3(), s: new THREE.Vector3() };
 
     this.onPointerDown = (e) => { this.down = { x: e.clientX, y: e.clientY, t: performance.now() }; };
     this.onPointerUp = (e) => {
@@ -296,61 +429,26 @@ export class Scene3D {
     this.areaCentre = [cx / polygon.length, cy / polygon.length];
   }
 
-  // Pool entry for a map obstacle: solid body (box, or a staircase of blocks), black edges and the
-  // translucent uncertainty shell (size grown by 2 sigma on every side).
-  makeMapEntry() {
-    const g = new THREE.Group();
-    const body = new THREE.Mesh(this.geo.box, this.mat.cls.go_around);
-    const edges = new THREE.LineSegments(this.geo.edges, this.mat.clsEdge);
-    const shell = new THREE.Mesh(this.geo.box, this.mat.unc.go_around);
-    const steps = [];
-    for (let i = 0; i < MAX_STAIR_STEPS; i += 1) {
-      const s = new THREE.Mesh(this.geo.box, this.mat.cls.stairs);
-      const e = new THREE.LineSegments(this.geo.edges, this.mat.clsEdge);
-      s.visible = e.visible = false;
-      steps.push([s, e]);
-      g.add(s, e);
+  // Number label of the i-th planned foothold (each number its own texture, so one sprite each).
+  footholdLabel(i) {
+    while (this.labels.length <= i) {
+      this.numberTextures.push(numberTexture(this.labels.length + 1));
+      const label = new THREE.Sprite(new THREE.SpriteMaterial({ map: this.numberTextures[this.labels.length], depthTest: false }));
+      label.scale.set(0.16, 0.16, 1);
+      label.renderOrder = 10;
+      this.scene.add(label);
+      this.labels.push(label);
     }
-    g.add(body, edges, shell);
-    this.scene.add(g);
-    return { group: g, body, edges, shell, steps };
+    return this.labels[i];
   }
 
-  makeTruthEntry() {
-    const g = new THREE.Group();
-    const box = new THREE.Mesh(this.geo.box, this.mat.truth);
-    const cyl = new THREE.Mesh(this.geo.cyl, this.mat.truth);
-    const edges = new THREE.LineSegments(this.geo.edges, this.mat.truthEdge);
-    const steps = [];
-    for (let i = 0; i < MAX_STAIR_STEPS; i += 1) {
-      const e = new THREE.LineSegments(this.geo.edges, this.mat.truthEdge);
-      e.visible = false;
-      steps.push(e);
-      g.add(e);
-    }
-    g.add(box, cyl, edges);
-    this.scene.add(g);
-    return { group: g, box, cyl, edges, steps };
-  }
-
-  makeFootholdEntry(i) {
-    const g = new THREE.Group();
-    const sole = new THREE.Mesh(this.geo.box, this.mat.foothold);
-    while (this.numberTextures.length <= i) this.numberTextures.push(numberTexture(this.numberTextures.length + 1));
-    const label = new THREE.Sprite(new THREE.SpriteMaterial({ map: this.numberTextures[i], depthTest: false }));
-    label.scale.set(0.16, 0.16, 1);
-    label.position.z = 0.16;
-    label.renderOrder = 10;
-    g.add(sole, label);
-    this.scene.add(g);
-    return { group: g, sole, label };
-  }
-
-  pool(name, n, make) {
-    const p = this.pools[name];
-    while (p.length < n) p.push(make(p.length));
-    for (let i = 0; i < p.length; i += 1) p[i].group.visible = i < n;
-    return p;
+  // Matrix of a box of size (sx, sy, sz) whose base centre is at `along` metres along the yaw of pose
+  // o, from (o.x, o.y, o.z).
+  boxMatrix(o, along, sx, sy, sz) {
+    const { m, p, q, s } = this.tmp;
+    p.set(o.x + along * Math.cos(o.yaw), o.y + along * Math.sin(o.yaw), o.z);
+    q.setFromAxisAngle(UP, o.yaw);
+    return m.compose(p, q, s.set(sx, sy, sz));
   }
 
   // Stair blocks: step i is a solid block from the start of tread i to the end of the staircase
@@ -371,66 +469,40 @@ export class Scene3D {
 
   update(st) {
     this.lastState = st;
+    const b = this.batches;
+    for (const batch of Object.values(b)) batch.clear();
     const blocks = [];
-    // Map obstacles.
-    const mapObs = st.map.obstacles;
-    const mp = this.pool('map', mapObs.length, () => this.makeMapEntry());
-    for (let i = 0; i < mapObs.length; i += 1) {
-      const o = mapObs[i];
-      const e = mp[i];
-      e.group.position.set(o.x, o.y, o.z);
-      e.group.rotation.set(0, 0, o.yaw);
-      e.group.userData.obstacle = o;
+    // Map obstacles: a staircase draws its blocks with their edges instead of the box; the shell is
+    // the box grown by 2 sigma of position on every side and 2 sigma of size on top.
+    for (const o of st.map.obstacles) {
       const cls = CLASS_COLOURS[o.cls] ? o.cls : 'go_around';
       const isStairs = cls === 'stairs' && o.steps.length > 0;
-      e.body.visible = e.edges.visible = !isStairs;
-      e.body.material = this.mat.cls[cls];
-      e.body.scale.set(Math.max(o.length, 0.005), Math.max(o.width, 0.005), Math.max(o.height, 0.005));
-      e.edges.scale.copy(e.body.scale);
       const n = isStairs ? Scene3D.stairBlocks(o, blocks) : 0;
-      for (let k = 0; k < MAX_STAIR_STEPS; k += 1) {
-        const [s, ed] = e.steps[k];
-        s.visible = ed.visible = k < n;
-        if (k < n) {
-          s.position.set(blocks[k].cx, 0, 0);
-          s.scale.set(blocks[k].len, o.width, blocks[k].h);
-          ed.position.copy(s.position);
-          ed.scale.copy(s.scale);
-        }
+      for (let k = 0; k < n; k += 1) {
+        const m = this.boxMatrix(o, blocks[k].cx, blocks[k].len, o.width, blocks[k].h);
+        b.bodies.add(m, o, this.classColours.stairs);
+        b.edges.add(m);
+      }
+      if (!isStairs) {
+        const m = this.boxMatrix(o, 0, Math.max(o.length, 0.005), Math.max(o.width, 0.005), Math.max(o.height, 0.005));
+        b.bodies.add(m, o, this.classColours[cls]);
+        b.edges.add(m);
       }
       const grow = 2 * Math.max(o.sigmaPos, 0.002);
-      e.shell.material = this.mat.unc[cls];
-      e.shell.scale.set(o.length + 2 * grow, o.width + 2 * grow, o.height + grow + 2 * Math.max(o.sigmaSize, 0));
+      b.shells.add(this.boxMatrix(o, 0, o.length + 2 * grow, o.width + 2 * grow, o.height + grow + 2 * Math.max(o.sigmaSize, 0)), o, this.classColours[cls]);
     }
 
-    // Truth ghost.
-    const truthObs = st.truth ? st.truth.obstacles : [];
-    const tp = this.pool('truth', this.showTruth ? truthObs.length : 0, () => this.makeTruthEntry());
-    if (this.showTruth) {
-      for (let i = 0; i < truthObs.length; i += 1) {
-        const o = truthObs[i];
-        const e = tp[i];
-        e.group.position.set(o.x, o.y, o.z);
-        e.group.rotation.set(0, 0, o.yaw);
-        e.group.userData.obstacle = o;
-        const cyl = o.kind === 'cylinder';
-        const isStairs = o.cls === 'stairs' && o.steps.length > 0;
-        e.cyl.visible = cyl;
-        e.box.visible = !cyl;
-        e.edges.visible = !isStairs;
-        const sc = [Math.max(o.length, 0.005), Math.max(o.width, 0.005), Math.max(o.height, 0.005)];
-        e.box.scale.set(...sc);
-        e.cyl.scale.set(...sc);
-        e.edges.scale.set(...sc);
-        const n = isStairs ? Scene3D.stairBlocks(o, blocks) : 0;
-        for (let k = 0; k < MAX_STAIR_STEPS; k += 1) {
-          e.steps[k].visible = k < n;
-          if (k < n) {
-            e.steps[k].position.set(blocks[k].cx, 0, 0);
-            e.steps[k].scale.set(blocks[k].len, o.width, blocks[k].h);
-          }
-        }
-      }
+    // Truth ghost: a staircase is its bounding box outlined block by block; a cylinder keeps the
+    // outline of its bounding box.
+    const truthObs = st.truth && this.showTruth ? st.truth.obstacles : [];
+    for (const o of truthObs) {
+      const isStairs = o.cls === 'stairs' && o.steps.length > 0;
+      const m = this.boxMatrix(o, 0, Math.max(o.length, 0.005), Math.max(o.width, 0.005), Math.max(o.height, 0.005));
+      const solids = o.kind === 'cylinder' ? b.truthCylinders : b.truthBoxes;
+      solids.add(m, o);
+      if (!isStairs) b.truthEdges.add(m);
+      const n = isStairs ? Scene3D.stairBlocks(o, blocks) : 0;
+      for (let k = 0; k < n; k += 1) b.truthEdges.add(this.boxMatrix(o, blocks[k].cx, blocks[k].len, o.width, blocks[k].h));
     }
 
     // Feet.
@@ -458,17 +530,17 @@ export class Scene3D {
     // Planned footholds, numbered in the order they will be stepped; those the map has since refused are
     // not drawn (the next step's plan replaces them).
     const fh = st.plan ? st.plan.footholds.slice(0, st.plan.outdatedFrom) : [];
-    const fp = this.pool('footholds', fh.length, (i) => this.makeFootholdEntry(i));
     const path = [];
     if (r) path.push([r.stance.x, r.stance.y]);
     for (let i = 0; i < fh.length; i += 1) {
       const f = fh[i];
-      fp[i].group.position.set(f.x, f.y, f.z);
-      fp[i].group.rotation.set(0, 0, f.yaw);
-      fp[i].sole.scale.set(this.footLength, this.footWidth, 0.012);
+      b.soles.add(this.boxMatrix(f, 0, this.footLength, this.footWidth, 0.012), f);
+      this.footholdLabel(i).position.set(f.x, f.y, f.z + 0.16);
       path.push([f.x, f.y]);
     }
+    for (let i = 0; i < this.labels.length; i += 1) this.labels[i].visible = i < fh.length;
     setPolyLine(this.plannedPath, path, 0.02);
+    for (const batch of Object.values(b)) batch.commit(); // all instances added: upload them
 
     setPolyLine(this.boundarySeen, st.map.boundary, 0.008);
     setPolyLine(this.freeRegion, st.freeRegion, 0.006);
@@ -583,20 +655,16 @@ export class Scene3D {
     return this.raycaster.ray.intersectPlane(this.floorPlane, hit) ? hit : null;
   }
 
-  // The obstacle (truth ghost first, then the map) under a page point, or null.
+  // The nearest obstacle drawn (truth ghost or map) under a page point, or null.
   obstacleAt(clientX, clientY) {
     const rect = this.canvas.getBoundingClientRect();
     this.tmp.v2.set(((clientX - rect.left) / rect.width) * 2 - 1, -((clientY - rect.top) / rect.height) * 2 + 1);
     this.raycaster.setFromCamera(this.tmp.v2, this.view);
-    const groups = [...this.pools.truth, ...this.pools.map].filter((e) => e.group.visible).map((e) => e.group);
-    const hits = this.raycaster.intersectObjects(groups, true);
-    for (const h of hits) {
-      if (!(h.object instanceof THREE.Mesh)) continue;
-      let o = h.object;
-      while (o && !o.userData.obstacle) o = o.parent;
-      if (o) return o.userData.obstacle;
-    }
-    return null;
+    const b = this.batches;
+    const batches = [b.truthBoxes, b.truthCylinders, b.bodies, b.shells].filter((batch) => batch.size > 0);
+    const hits = this.raycaster.intersectObjects(batches.map((batch) => batch.mesh), false);
+    if (!hits.length) return null;
+    return batches.find((batch) => batch.mesh === hits[0].object).owners[hits[0].instanceId];
   }
 
   pick(clientX, clientY) {
@@ -618,6 +686,11 @@ export class Scene3D {
     return { geometries: m.geometries, textures: m.textures, programs: this.renderer.info.programs ? this.renderer.info.programs.length : 0 };
   }
 
+  // WebGL draw calls of the last frame drawn (three.js resets the count at every render).
+  drawCalls() {
+    return this.renderer.info.render.calls;
+  }
+
   dispose() {
     this.running = false;
     cancelAnimationFrame(this.raf);
@@ -626,6 +699,7 @@ export class Scene3D {
     this.canvas.removeEventListener('pointerup', this.onPointerUp);
     this.controls.dispose();
     this.scene.traverse((o) => {
+      if (o.isInstancedMesh) o.dispose();
       if (o.geometry) o.geometry.dispose();
       if (o.material) o.material.dispose();
     });
