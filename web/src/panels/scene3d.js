@@ -22,7 +22,6 @@ export const COLOURS = {
   boundarySeen: 0xff7f0e,
 };
 
-const MAX_STAIR_STEPS = 8;
 const MAX_POLY = 256;
 const UP = new THREE.Vector3(0, 0, 1);
 
@@ -457,7 +456,7 @@ export class Scene3D {
     const total = o.steps.reduce((a, s) => a + s.depth, 0) || o.length;
     let start = -total / 2;
     let h = 0;
-    const n = Math.min(o.steps.length, MAX_STAIR_STEPS);
+    const n = o.steps.length;
     for (let i = 0; i < n; i += 1) {
       h += o.steps[i].rise;
       const len = total / 2 - start;
