@@ -79,7 +79,8 @@ TEST(Equivalence, StraightSearchMatchesEnumeration) {
   RecordProperty("straight_time_speedup", std::to_string(t.slow_ms / t.fast_ms));
 }
 
-// Goal search: johnnie with a random subset of forward, turning and side primitives, a goal and a box.
+// Goal search: johnnie with a random subset of forward, turning and side primitives, a goal and a box,
+// or a staircase with the goal on its landing.
 TEST(Equivalence, GoalSearchMatchesEnumeration) {
   std::mt19937 rng(77);
   std::uniform_real_distribution<double> u(0, 1);
@@ -102,6 +103,12 @@ TEST(Equivalence, GoalSearchMatchesEnumeration) {
     req.obstacles = {Box(2, cls, 0.3 + 0.8 * u(rng), 0.6 * (u(rng) - 0.5), u(rng), 0.04 + 0.3 * u(rng),
                          0.1 + 0.4 * u(rng), cls == ObstacleClass::kStepOver ? 0.08 * u(rng) : 0.45)};
     if (u(rng) < 0.5) req.area_F = {{-0.8, -0.6}, {2.0, -0.6}, {2.0, 0.6}, {-0.8, 0.6}};
+    if (u(rng) < 0.25) {  // a staircase with the goal on its landing (its walls in the feet's bound)
+      const double x0 = 0.2 + 0.4 * u(rng), y = 0.4 * (u(rng) - 0.5);
+      req.obstacles = {testing::Stairs(3, x0, y, 0.5 + 0.6 * u(rng), {{0.30, 0.06}, {0.60, 0.06}})};
+      req.goal = Eigen::Vector2d(x0 + 0.3 + 0.2 + 0.2 * u(rng), y);
+      req.waypoints.clear();
+    }
     Compare(req, r, o, &t, i);
     if (HasFatalFailure()) return;
   }
