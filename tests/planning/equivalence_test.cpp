@@ -89,6 +89,7 @@ TEST(Equivalence, GoalSearchMatchesEnumeration) {
   o.horizon_steps = 5;
   Totals t;
   const int n = 600;
+  int stairs_problems = 0, stairs_found = 0;
   for (int i = 0; i < n; ++i) {
     RobotModel r = full;
     std::shuffle(r.primitives.begin(), r.primitives.end(), rng);
@@ -103,17 +104,23 @@ TEST(Equivalence, GoalSearchMatchesEnumeration) {
     req.obstacles = {Box(2, cls, 0.3 + 0.8 * u(rng), 0.6 * (u(rng) - 0.5), u(rng), 0.04 + 0.3 * u(rng),
                          0.1 + 0.4 * u(rng), cls == ObstacleClass::kStepOver ? 0.08 * u(rng) : 0.45)};
     if (u(rng) < 0.5) req.area_F = {{-0.8, -0.6}, {2.0, -0.6}, {2.0, 0.6}, {-0.8, 0.6}};
-    if (u(rng) < 0.25) {  // a staircase with the goal on its landing (its walls in the feet's bound)
+    const bool stairs = u(rng) < 0.25;
+    if (stairs) {  // a staircase with the goal on its landing
       const double x0 = 0.2 + 0.4 * u(rng), y = 0.4 * (u(rng) - 0.5);
       req.obstacles = {testing::Stairs(3, x0, y, 0.5 + 0.6 * u(rng), {{0.30, 0.06}, {0.60, 0.06}})};
       req.goal = Eigen::Vector2d(x0 + 0.3 + 0.2 + 0.2 * u(rng), y);
       req.waypoints.clear();
     }
+    const int found_before = t.found;
     Compare(req, r, o, &t, i);
     if (HasFatalFailure()) return;
+    stairs_problems += stairs;
+    stairs_found += stairs && t.found > found_before;
   }
   Report("goal", t);
   EXPECT_GT(t.found, n / 2);
+  EXPECT_GT(stairs_problems, n / 8);
+  EXPECT_GT(stairs_found, stairs_problems / 2);  // the staircase problems are mostly solved, not refused
   EXPECT_LT(t.fast_nodes, t.slow_nodes);
   EXPECT_LT(t.fast_checks * 3, t.slow_checks);
   RecordProperty("goal_node_speedup", std::to_string(static_cast<double>(t.slow_nodes) / t.fast_nodes));
