@@ -198,6 +198,8 @@ std::string MapOptions::Validate() const {
   if (settled_views < 1) return "map: settled_views must be >= 1";
   if (!(view_margin >= 0) || !std::isfinite(view_margin)) return "map: view_margin must be >= 0 m";
   if (!(low_height >= 0) || !std::isfinite(low_height)) return "map: low_height must be >= 0 m";
+  if (!(stairs_explained_height >= 0) || !std::isfinite(stairs_explained_height))
+    return "map: stairs_explained_height must be >= 0 m";
   if (!(max_fit >= 0) || !std::isfinite(max_fit)) return "map: max_fit must be >= 0 m";
   if (!(stand_z_tolerance >= 0) || !std::isfinite(stand_z_tolerance)) return "map: stand_z_tolerance must be >= 0 m";
   for (double v : {odometry_sigma_per_m, odometry_sigma_yaw_per_rad, odometry_sigma_yaw_per_m})
@@ -411,18 +413,29 @@ MapUpdateStats LocalMap::Update(const MapObservation& obs) {
   // Tracks not confirmed although their place was in view: seen empty again.
   std::vector<Obstacle> kept;
   std::vector<TrackState> kept_state;
-  std::vector<Polygon2> settled_stairs_F;
+  struct Settled {
+    Polygon2 footprint;
+    double top;
+  };
+  std::vector<Settled> settled;
   for (size_t i = 0; i < obstacles_.size(); ++i)
     if (obstacles_[i].cls == ObstacleClass::kStairs && state_[i].full_views >= options_.settled_views)
-      settled_stairs_F.push_back(Footprint(obstacles_[i]));
+      settled.push_back({Footprint(obstacles_[i]), obstacles_[i].z + obstacles_[i].height});
   for (size_t i = 0; i < obstacles_.size(); ++i) {
-    // A partly seen go-around track centred on a settled staircase is an earlier view of it (its first
-    // riser taken for a wall's face from afar): objects do not stand inside one another.
-    if (obstacles_[i].cls == ObstacleClass::kGoAround && !obstacles_[i].fully_visible &&
-        std::any_of(settled_stairs_F.begin(), settled_stairs_F.end(),
-                    [&](const Polygon2& f) { return PointInPolygon(f, obstacles_[i].pose.p()); })) {
+    // Another track centred on a settled staircase is a misread view of it, since objects do not stand
+    // inside one another: a partly seen go-around piece (its first riser taken for a wall's face from
+    // afar), or anything seen whole no higher than its top (steps seen close up or cut by the image,
+    // read as a box, or as a round thing around them).
+    const Obstacle& o = obstacles_[i];
+    const bool misread = o.cls != ObstacleClass::kStairs &&
+                         std::any_of(settled.begin(), settled.end(), [&](const Settled& st) {
+                           if (!PointInPolygon(st.footprint, o.pose.p())) return false;
+                           if (o.cls == ObstacleClass::kGoAround && !o.fully_visible) return true;
+                           return o.z + o.height <= st.top + options_.stairs_explained_height;
+                         });
+    if (misread) {
       ++stats.removed;
-      stats.removed_ids.push_back(obstacles_[i].id);
+      stats.removed_ids.push_back(o.id);
       continue;
     }
     if (!matched[i]) {

@@ -45,6 +45,10 @@ struct MapOptions {
   // Barriers and tracks at most this high are removed only when seen as floor, never by misses: close
   // up they are not recognised (seed 000: a barrier below the camera).
   double low_height = 0.15;      // m
+  // A fully seen track centred on a settled staircase and reaching at most this much (m) above its top
+  // lies within it: a misread view of its steps. A taller one is something it does not explain (a riser
+  // it lacks, read as a wall) and stays.
+  double stairs_explained_height = 0.03;
   // FitStairsToFeet: a riser under a sole moves by at most max_fit; a sole stands on a tread when its
   // height is within stand_z_tolerance of the tread's.
   double max_fit = 0.03;            // m

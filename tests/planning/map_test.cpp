@@ -426,6 +426,44 @@ TEST(LocalMap, AWallPieceOnASettledStaircaseIsAnEarlierViewOfIt) {
   EXPECT_EQ(map.obstacles()[1].cls, ObstacleClass::kStairs);
 }
 
+// Views of a staircase misread before it settled, seen whole and no higher than its top: the square
+// around steps taken for a round thing (1.77 m wide and 7 cm high, larger than the staircase), a
+// tread's front edge taken for a barrier. Once the staircase is settled they go (in 35 of the 46
+// generated scenes where johnnie stood blocked at a staircase, such a track was on it). A box beside it
+// stays, and so does a taller piece on it: something the staircase does not explain (in
+// generated-johnnie-2021 the second riser it lacked, read as a 0.3 m wall).
+TEST(LocalMap, ATrackCentredOnASettledStaircaseNoHigherThanItIsAMisreadViewOfIt) {
+  LocalMap map;
+  Obstacle round = Obs(1.5, 0.1, 0.0, 0.01);
+  round.length = round.width = 1.77, round.height = 0.067;
+  Obstacle sliver = Obs(1.3, 0.0, 0.0, 0.005, ObstacleClass::kStepOver);
+  sliver.length = 0.02, sliver.width = 1.2, sliver.height = 0.06;
+  Obstacle box = Obs(1.5, -1.1, 0.0, 0.005);  // fully seen, 0.4 x 0.5, its centre 0.6 m beside the stairs
+  Obstacle wall = Obs(1.9, -0.2, 0.0, 0.005);  // on the top tread, 0.3 m high: above the top (0.18)
+  wall.length = 0.09, wall.width = 0.6, wall.height = 0.3;
+  MapObservation a;
+  a.visible_F = Rect(0.1, 4, -1.5, 1.5);
+  a.obstacles = {round, sliver, box, wall};
+  map.Update(a);
+  ASSERT_EQ(map.obstacles().size(), 4u);
+  SeeOnce(map, ThreeStepStairs(), Rect(0.1, 4, -1.5, 1.5));
+  ASSERT_EQ(map.obstacles().size(), 5u);  // not settled yet: all kept
+  int removed = 0;
+  for (int i = 1; i < map.options().settled_views; ++i) {
+    MapObservation b;
+    b.visible_F = Rect(0.1, 4, -1.5, 1.5);
+    b.obstacles = {ThreeStepStairs()};
+    for (int k = 0; k < 4 && k < static_cast<int>(map.obstacles().size()); ++k)
+      if (map.obstacles()[k].cls != ObstacleClass::kStairs) b.confirmed_ids.push_back(map.obstacles()[k].id);
+    removed += map.Update(b).removed;
+  }
+  EXPECT_EQ(removed, 2);
+  ASSERT_EQ(map.obstacles().size(), 3u);
+  EXPECT_NEAR(map.obstacles()[0].pose.y, -1.1, 1e-12);  // the box
+  EXPECT_NEAR(map.obstacles()[1].height, 0.3, 1e-12);   // the wall
+  EXPECT_EQ(map.obstacles()[2].cls, ObstacleClass::kStairs);
+}
+
 // A settled staircase seen close up or from the side: a riser read as a wall, a tread with its
 // neighbours read as a box. Such views lying on it confirm it and add no track (a phantom box on the
 // stairs kept the robot off them). Its centre seen as floor while its first riser is not (a tread
