@@ -6,10 +6,12 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <functional>
 #include <limits>
 #include <memory>
 #include <mutex>
+#include <tuple>
 #include <queue>
 #include <unordered_map>
 
@@ -1531,6 +1533,21 @@ PlanResult Run(const PlanRequest& req, const RobotModel& robot, const PlannerOpt
     res.planning_ms = MsSince(t0);
     return res;
   }
+  const Foothold under_stance = pb.checker->SurfaceAt(pb.root.stance.pose);
+  for (const auto& [foot, under, which] :
+       {std::tuple{&pb.root.stance, under_stance, Name(req.stance)},
+        std::tuple{&pb.root.swing, pb.checker->SurfaceAt(pb.root.swing.pose), Name(Other(req.stance))}}) {
+    const double dz = foot->z - under.z;
+    if (!(std::abs(dz) > options.surface_tolerance)) continue;
+    char gap[32];
+    std::snprintf(gap, sizeof gap, "%.3f", std::abs(dz));
+    res.status = PlanResult::Status::kBlocked;
+    res.refusal = {RefusalKind::kStance, under.surface >= 0 ? under.surface / 1000 : -1, "",
+                   std::string("the current ") + which + " foot stands " + gap + " m " +
+                       (dz > 0 ? "above" : "below") + " the surface the map has under it (the map contradicts the feet)"};
+    res.planning_ms = MsSince(t0);
+    return res;
+  }
   Deadline dl{t0, req.deadline_ms, std::max(1, options.deadline_check_interval)};
   res = body(pb, dl);
   // Whether the first swing lifts straight up (the search keeps only whether a swing is clear; only the
@@ -1575,6 +1592,7 @@ std::string PlannerOptions::Validate() const {
   if (heuristic_max_cells < 16 || heuristic_max_cells > 100000)
     return "planner: heuristic_max_cells must be in [16, 100000]";
   if (!(inside_tolerance >= 0) || inside_tolerance > 0.05) return "planner: inside_tolerance must be in [0, 0.05] m";
+  if (!(surface_tolerance > 0) || !std::isfinite(surface_tolerance)) return "planner: surface_tolerance must be > 0 m";
   if (heuristic_weights.empty()) return "planner: heuristic_weights must not be empty";
   for (size_t i = 0; i < heuristic_weights.size(); ++i) {
     if (!(heuristic_weights[i] >= 1.0) || !std::isfinite(heuristic_weights[i]))

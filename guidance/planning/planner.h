@@ -37,6 +37,10 @@ struct PlannerOptions {
   // A current foot overlapping an obstacle by more than this (m, in the plane and in height) stands
   // inside it: the call returns kBlocked naming it.
   double inside_tolerance = 0.002;
+  // A current sole more than this (m) above or below the surface the map has under it: the map
+  // contradicts the feet (a staircase read a riser short while standing on it), and any step planned on
+  // it lands at a height that is not there. The call returns kBlocked.
+  double surface_tolerance = 0.03;
   // Goal search: a foothold nearer the walking area's edge than border_clearance (m) costs up to
   // border_cost (in units of the primitives' k) more, linearly across that band. The pose is known to a
   // few cm only: around an obstacle the robot takes the open side rather than squeeze along the edge.

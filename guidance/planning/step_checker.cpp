@@ -137,6 +137,7 @@ std::string CheckOptions::Validate() const {
   if (bad(support_margin)) return "planner: support_margin must be finite and >= 0 m";
   if (bad(riser_margin)) return "planner: riser_margin must be finite and >= 0 m";
   if (bad(tread_end_margin)) return "planner: tread_end_margin must be finite and >= 0 m";
+  if (bad(stairs_floor_margin)) return "planner: stairs_floor_margin must be finite and >= 0 m";
   if (bad(beyond_stairs_top)) return "planner: beyond_stairs_top must be finite and >= 0 m";
   if (bad(area_margin)) return "planner: area_margin must be finite and >= 0 m";
   if (bad(sweep_skin) || sweep_skin > 0.01) return "planner: sweep_skin must be in [0, 0.01] m";
@@ -232,8 +233,9 @@ StepChecker::StepChecker(const std::vector<Obstacle>& obstacles, const Polygon2&
       const double near_x = o.cls == ObstacleClass::kStairs ? options.support_margin : (v.x() < xmin ? mg.eps1 : mg.eps2);
       s.exmin = xmin - (near_x + grow_x);
       s.exmax = xmax + ((v.x() > xmax ? mg.eps1 : mg.eps2) + grow_x);
-      s.eymin = ymin - ((v.y() < ymin ? mg.eps1 : mg.eps2) + grow_y);
-      s.eymax = ymax + ((v.y() > ymax ? mg.eps1 : mg.eps2) + grow_y);
+      const double side_min = o.cls == ObstacleClass::kStairs ? options.stairs_floor_margin : 0.0;
+      s.eymin = ymin - (std::max(side_min, v.y() < ymin ? mg.eps1 : mg.eps2) + grow_y);
+      s.eymax = ymax + (std::max(side_min, v.y() > ymax ? mg.eps1 : mg.eps2) + grow_y);
       s.z_base = o.z;
       s.z_top = z_top;
       s.z_top_enlarged = z_top_enl;
@@ -242,7 +244,9 @@ StepChecker::StepChecker(const std::vector<Obstacle>& obstacles, const Polygon2&
       s.footprint = ExtentCorners(o.pose, xmin, xmax, ymin, ymax);
       s.enlarged = ExtentCorners(o.pose, s.exmin, s.exmax, s.eymin, s.eymax);
       if (o.cls == ObstacleClass::kStairs)
-        s.toe_guard = ExtentCorners(o.pose, xmin - (options.riser_margin + grow_x), s.exmax, s.eymin, s.eymax);
+        s.toe_guard = ExtentCorners(
+            o.pose, xmin - ((part == 0 ? std::max(options.riser_margin, options.stairs_floor_margin) : options.riser_margin) + grow_x),
+            s.exmax, s.eymin, s.eymax);
       s.ax0 = s.ay0 = std::numeric_limits<double>::infinity();
       s.ax1 = s.ay1 = -s.ax0;
       for (const auto& c : s.enlarged)
@@ -359,12 +363,13 @@ StanceResult StepChecker::CheckStance(const Pose2& pose) const {
     r.foothold.surface = 1000 * support->id + support->part;
   }
   // The riser ahead, if any: the toe keeps riser_margin from it (a toe set down against a riser mapped
-  // a few mm off touches it).
+  // a few mm off touches it), stairs_floor_margin from the first.
   for (const Solid& s : solids_) {
     if (s.cls != ObstacleClass::kStairs || s.z_top <= r.foothold.z + 1e-9) continue;
     if (OverlapN(foot.v.data(), foot.n, s.toe_guard.data(), s.toe_guard.size())) {
+      const double margin = s.part == 0 ? std::max(options_.riser_margin, options_.stairs_floor_margin) : options_.riser_margin;
       r.refusal = {RefusalKind::kStance, s.id, "",
-                   "toe within " + Fmt(options_.riser_margin) + " m of the riser of step " + std::to_string(s.part + 1) +
+                   "toe within " + Fmt(margin) + " m of the riser of step " + std::to_string(s.part + 1) +
                        " of staircase " + std::to_string(s.id)};
       return r;
     }

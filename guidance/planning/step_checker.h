@@ -24,6 +24,10 @@ struct CheckOptions {
   // foot a few cm, its width a metre: there the margin costs nothing, and a staircase mapped 3 cm off
   // sideways (after a row of side steps along it) had a foot hang over its side with 1 cm.
   double tread_end_margin = 0.04;
+  // m, a foot on the floor keeps this far from a staircase's first riser and its sides (plus k sigma).
+  // Its place there rests on views from one standpoint (while blocked in front of it, a first riser's
+  // track drifted 4 cm from views that all agreed) and on side views that move none of its faces.
+  double stairs_floor_margin = 0.06;
   double area_margin = 0.02;       // m, feet keep this far inside the walking area
   // m: behind a staircase's last tread lies what was never seen from below it (often more staircase
   // than the map knows). A solid this deep and half a metre above the top closes it: no foot steps

@@ -35,20 +35,27 @@ TEST(StepChecker, StanceOnFloorTreadsAndEdges) {
   CheckOptions o;
   o.k_sigma = 0;
   const StepChecker c({Stairs(5, 1.0, 0.0, 1.0, {{0.3, 0.06}, {0.3, 0.06}, {0.6, 0.06}})}, {}, j, o);
-  // Floor, well before the first riser (eps1 = 0.02 and the foot's half length 0.11).
-  StanceResult r = c.CheckStance({1.0 - 0.11 - 0.03, 0.0, 0.0});
+  // Floor, well before the first riser (the foot's half length 0.11).
+  StanceResult r = c.CheckStance({1.0 - 0.11 - 0.10, 0.0, 0.0});
   EXPECT_TRUE(r.ok);
   EXPECT_DOUBLE_EQ(r.foothold.z, 0.0);
-  // A riser is stepped up to: the toe may come as near as riser_margin (0.02), not eps1. Within it:
-  // refused, naming the staircase.
-  r = c.CheckStance({1.0 - 0.11 - 0.025, 0.0, 0.0});
+  // On the floor, the toe keeps stairs_floor_margin (0.06) from the first riser: its place rests on
+  // views from where the robot stands. Within it: refused, naming the staircase.
+  r = c.CheckStance({1.0 - 0.11 - 0.065, 0.0, 0.0});
   EXPECT_TRUE(r.ok) << r.refusal.detail;
-  r = c.CheckStance({1.0 - 0.11 - 0.015, 0.0, 0.0});
+  r = c.CheckStance({1.0 - 0.11 - 0.055, 0.0, 0.0});
   EXPECT_FALSE(r.ok);
   EXPECT_EQ(r.refusal.obstacle_id, 5);
-  // Its side is walked past like any obstacle's: eps1 (0.02) from it.
-  EXPECT_FALSE(c.CheckStance({1.2, 0.5 + 0.06 + 0.015, 0.0}).ok);
-  EXPECT_TRUE(c.CheckStance({1.2, 0.5 + 0.06 + 0.025, 0.0}).ok);
+  // So does a foot beside it from its side (side views move none of its faces).
+  EXPECT_FALSE(c.CheckStance({1.2, 0.5 + 0.06 + 0.055, 0.0}).ok);
+  EXPECT_TRUE(c.CheckStance({1.2, 0.5 + 0.06 + 0.065, 0.0}).ok);
+  // With a margin of 0.02, as near as that (a riser within the staircase keeps riser_margin, below).
+  CheckOptions near = o;
+  near.stairs_floor_margin = 0.02;
+  const StepChecker cn({Stairs(5, 1.0, 0.0, 1.0, {{0.3, 0.06}, {0.3, 0.06}, {0.6, 0.06}})}, {}, j, near);
+  EXPECT_TRUE(cn.CheckStance({1.0 - 0.11 - 0.025, 0.0, 0.0}).ok);
+  EXPECT_FALSE(cn.CheckStance({1.0 - 0.11 - 0.015, 0.0, 0.0}).ok);
+  EXPECT_TRUE(cn.CheckStance({1.2, 0.5 + 0.06 + 0.025, 0.0}).ok);
   // Centred on tread 1: on it, at its height.
   r = c.CheckStance({1.0 + 0.145, 0.2, 0.0});
   ASSERT_TRUE(r.ok) << r.refusal.detail;
@@ -137,7 +144,7 @@ TEST(StepChecker, AStaircaseIsEnteredAcrossItsFirstRiserOnly) {
   SwingResult r = c.CheckSwing(front, tread1, 0.05);
   EXPECT_TRUE(r.ok) << r.refusal.detail;
   // From the floor beside tread 1 onto it: refused, naming the staircase.
-  const Foothold beside = c.CheckStance({1.0 + 0.145, 0.5 + 0.06 + 0.03, 0.0}).foothold;
+  const Foothold beside = c.CheckStance({1.0 + 0.145, 0.5 + 0.06 + 0.07, 0.0}).foothold;
   ASSERT_EQ(beside.surface, -1);
   r = c.CheckSwing(beside, c.CheckStance({1.0 + 0.145, 0.3, 0.0}).foothold, 0.05);
   EXPECT_FALSE(r.ok);
@@ -145,7 +152,7 @@ TEST(StepChecker, AStaircaseIsEnteredAcrossItsFirstRiserOnly) {
   EXPECT_EQ(r.refusal.obstacle_id, 5);
   EXPECT_NE(r.refusal.detail.find("over its side"), std::string::npos) << r.refusal.detail;
   // From in front but beyond its side (diagonally onto it): refused too.
-  EXPECT_FALSE(c.CheckSwing(c.CheckStance({1.0 - 0.11 - 0.03, 0.75, 0.0}).foothold, tread1, 0.05).ok);
+  EXPECT_FALSE(c.CheckSwing(c.CheckStance({1.0 - 0.11 - 0.07, 0.75, 0.0}).foothold, tread1, 0.05).ok);
   // Tread to tread, and down from tread 1 to the floor in front: as before.
   const Foothold tread2 = c.CheckStance({1.3 + 0.145, 0.2, 0.0}).foothold;
   EXPECT_TRUE(c.CheckSwing(tread1, tread2, 0.05).ok);

@@ -510,5 +510,32 @@ TEST(Planner, CurrentFootInsideAnObstacleIsANamedRefusal) {
   }
 }
 
+// Standing on a staircase's landing that the map has lower than the soles (a view taken on the stairs
+// read it a riser short): a step planned there would land at a height that is not there (in
+// generated-johnnie-2188 a foot swung into the landing so). Beyond surface_tolerance (0.03) it stands,
+// naming the staircase; within it, it plans.
+TEST(Planner, ASoleAboveTheMappedSurfaceIsANamedRefusal) {
+  for (const double rise : {0.06, 0.08}) {
+    Walker w{Johnnie()};
+    w.last_length = 0.3;
+    w.Init();
+    w.goal_W = Eigen::Vector2d(0.8, 0.0);
+    w.stance_z = w.swing_z = 0.10;
+    w.world = {Stairs(9, -0.8, 0.0, 1.2, {{2.0, rise}})};
+    const PlanResult r = PlanSteps(w.Request(), w.robot, w.options);
+    const bool refused = r.refusal.detail.find("contradicts the feet") != std::string::npos;
+    if (rise == 0.06) {
+      EXPECT_EQ(r.status, PlanResult::Status::kBlocked);
+      EXPECT_TRUE(refused) << r.refusal.detail;
+      EXPECT_EQ(r.refusal.obstacle_id, 9);
+      EXPECT_NE(r.refusal.detail.find("0.040 m above"), std::string::npos) << r.refusal.detail;
+      EXPECT_EQ(PlanStepsExhaustive(w.Request(), w.robot, w.options).status, PlanResult::Status::kBlocked);
+    } else {
+      EXPECT_FALSE(refused) << r.refusal.detail;
+      EXPECT_FALSE(r.steps.empty()) << Name(r.status) << " " << r.refusal.detail;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace guidance
