@@ -49,8 +49,8 @@ TEST_P(ShippedScenario, EndsAsItsScenarioExpectsWithoutCollision) {
   for (const auto& a : r.approach) EXPECT_LT(std::abs(a.foot_error), 0.015) << a.obstacle;
 }
 
-// Every shipped scenario but the seed 000 one, which does not end as expected yet (issue 5 open: the
-// robot stops in front of the staircase); its test below is disabled until it does.
+// Every shipped scenario but the seed 000 one, which has its own test below (its outcome and what it
+// stepped over and climbed).
 std::vector<std::string> Passing() {
   std::vector<std::string> out;
   for (const auto& s : ShippedScenarios())
