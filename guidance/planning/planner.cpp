@@ -11,8 +11,8 @@
 #include <limits>
 #include <memory>
 #include <mutex>
-#include <tuple>
 #include <queue>
+#include <tuple>
 #include <unordered_map>
 
 namespace guidance {
@@ -302,6 +302,7 @@ struct Problem {
   std::unique_ptr<StepChecker> checker;
   PrimitiveGraph graph;
   State root;
+  double stance_map_z = 0.0, swing_map_z = 0.0;  // the surface the map has under each current foot
   bool goal_search = false;
   std::vector<Eigen::Vector2d> targets;
 
@@ -319,12 +320,14 @@ struct Problem {
     checker = std::make_unique<StepChecker>(req.obstacles, req.area_F, *active, o.check);
     graph = BuildPrimitiveGraph(*active, {req.previous_step_length});
     root.stance = checker->SurfaceAt(Pose2{});
+    stance_map_z = root.stance.z;
     root.stance.z = 0.0;  // S_F's origin is on the stance sole
     root.stance_foot = req.stance;
     root.last_length = req.previous_step_length;
     const Pose2 swing = req.swing_pose.value_or(
         Pose2{-req.previous_step_length, SideOf(Other(req.stance)) * robot.stance_width, 0.0});
     root.swing = checker->SurfaceAt(swing);
+    swing_map_z = root.swing.z;
     if (req.swing_z) root.swing.z = *req.swing_z;
     targets = req.waypoints;
     if (req.goal) targets.push_back(*req.goal);
@@ -1533,16 +1536,15 @@ PlanResult Run(const PlanRequest& req, const RobotModel& robot, const PlannerOpt
     res.planning_ms = MsSince(t0);
     return res;
   }
-  const Foothold under_stance = pb.checker->SurfaceAt(pb.root.stance.pose);
-  for (const auto& [foot, under, which] :
-       {std::tuple{&pb.root.stance, under_stance, Name(req.stance)},
-        std::tuple{&pb.root.swing, pb.checker->SurfaceAt(pb.root.swing.pose), Name(Other(req.stance))}}) {
-    const double dz = foot->z - under.z;
+  // A current sole off the surface the map has under it: the map contradicts the feet (see inside above).
+  for (const auto& [foot, map_z, which] : {std::tuple{&pb.root.stance, pb.stance_map_z, Name(req.stance)},
+                                           std::tuple{&pb.root.swing, pb.swing_map_z, Name(Other(req.stance))}}) {
+    const double dz = foot->z - map_z;
     if (!(std::abs(dz) > options.surface_tolerance)) continue;
     char gap[32];
     std::snprintf(gap, sizeof gap, "%.3f", std::abs(dz));
     res.status = PlanResult::Status::kBlocked;
-    res.refusal = {RefusalKind::kStance, under.surface >= 0 ? under.surface / 1000 : -1, "",
+    res.refusal = {RefusalKind::kStance, foot->surface >= 0 ? foot->surface / 1000 : -1, "",
                    std::string("the current ") + which + " foot stands " + gap + " m " +
                        (dz > 0 ? "above" : "below") + " the surface the map has under it (the map contradicts the feet)"};
     res.planning_ms = MsSince(t0);

@@ -35,13 +35,14 @@ Obstacle Piece(double x, double length, double width, double height, double sigm
   return o;
 }
 
-// One update of the map with `o` seen in the region `visible`.
-void SeeOnce(LocalMap& map, const Obstacle& o, const Polygon2& visible) {
+// One update of the map with `seen` seen in the region `visible`.
+void SeeOnce(LocalMap& map, const std::vector<Obstacle>& seen, const Polygon2& visible) {
   MapObservation a;
   a.visible_F = visible;
-  a.obstacles = {o};
+  a.obstacles = seen;
   map.Update(a);
 }
+void SeeOnce(LocalMap& map, const Obstacle& o, const Polygon2& visible) { SeeOnce(map, std::vector<Obstacle>{o}, visible); }
 
 // The map after `o` was seen whole settled_views times in the region `visible`.
 void Settle(LocalMap& map, const Obstacle& o, const Polygon2& visible) {
@@ -395,6 +396,21 @@ TEST(LocalMap, KeepsOutOfViewRemovesWhenSeenEmpty) {
   EXPECT_TRUE(map.obstacles().empty());
 }
 
+// The shipped staircase, seen once already, seen whole until it is settled while every other track is
+// seen where it is (confirmed, so never missed). Returns how many tracks those updates removed.
+int SettleStairsConfirmingTheRest(LocalMap& map) {
+  int removed = 0;
+  for (int i = 1; i < map.options().settled_views; ++i) {
+    MapObservation b;
+    b.visible_F = Rect(0.1, 4, -1.5, 1.5);
+    b.obstacles = {ThreeStepStairs()};
+    for (const Obstacle& t : map.obstacles())
+      if (t.cls != ObstacleClass::kStairs) b.confirmed_ids.push_back(t.id);
+    removed += map.Update(b).removed;
+  }
+  return removed;
+}
+
 // A wall piece mapped from afar where a staircase later settles (its first riser's edge taken for a
 // wall's face, 0.3 m deep and 1 m high): once the staircase is settled the piece goes, since objects do
 // not stand inside one another (generated-johnnie-2015 stood blocked in front of such a piece). A partly
@@ -404,22 +420,11 @@ TEST(LocalMap, AWallPieceOnASettledStaircaseIsAnEarlierViewOfIt) {
   const Obstacle wall = Piece(1.15, 0.3, 1.0, 1.0, 0.005);  // on the first two treads
   Obstacle beside = Piece(1.15, 0.3, 0.4, 1.0, 0.005);
   beside.pose.y = -1.0;
-  MapObservation a;
-  a.visible_F = Rect(0.1, 4, -1.5, 1.5);
-  a.obstacles = {wall, beside};
-  map.Update(a);
+  SeeOnce(map, {wall, beside}, Rect(0.1, 4, -1.5, 1.5));
   ASSERT_EQ(map.obstacles().size(), 2u);
   SeeOnce(map, ThreeStepStairs(), Rect(0.1, 4, -1.5, 1.5));
   ASSERT_EQ(map.obstacles().size(), 3u);  // not settled yet: all kept
-  int removed = 0;
-  for (int i = 1; i < map.options().settled_views; ++i) {
-    MapObservation b;
-    b.visible_F = Rect(0.1, 4, -1.5, 1.5);
-    b.obstacles = {ThreeStepStairs()};
-    b.confirmed_ids = {map.obstacles()[0].id, map.obstacles()[1].id};
-    removed += map.Update(b).removed;
-  }
-  EXPECT_EQ(removed, 1);
+  EXPECT_EQ(SettleStairsConfirmingTheRest(map), 1);
   ASSERT_EQ(map.obstacles().size(), 2u);
   EXPECT_EQ(map.obstacles()[0].cls, ObstacleClass::kGoAround);
   EXPECT_NEAR(map.obstacles()[0].pose.y, -1.0, 1e-12);
@@ -441,23 +446,11 @@ TEST(LocalMap, ATrackCentredOnASettledStaircaseNoHigherThanItIsAMisreadViewOfIt)
   Obstacle box = Obs(1.5, -1.1, 0.0, 0.005);  // fully seen, 0.4 x 0.5, its centre 0.6 m beside the stairs
   Obstacle wall = Obs(1.9, -0.2, 0.0, 0.005);  // on the top tread, 0.3 m high: above the top (0.18)
   wall.length = 0.09, wall.width = 0.6, wall.height = 0.3;
-  MapObservation a;
-  a.visible_F = Rect(0.1, 4, -1.5, 1.5);
-  a.obstacles = {round, sliver, box, wall};
-  map.Update(a);
+  SeeOnce(map, {round, sliver, box, wall}, Rect(0.1, 4, -1.5, 1.5));
   ASSERT_EQ(map.obstacles().size(), 4u);
   SeeOnce(map, ThreeStepStairs(), Rect(0.1, 4, -1.5, 1.5));
   ASSERT_EQ(map.obstacles().size(), 5u);  // not settled yet: all kept
-  int removed = 0;
-  for (int i = 1; i < map.options().settled_views; ++i) {
-    MapObservation b;
-    b.visible_F = Rect(0.1, 4, -1.5, 1.5);
-    b.obstacles = {ThreeStepStairs()};
-    for (int k = 0; k < 4 && k < static_cast<int>(map.obstacles().size()); ++k)
-      if (map.obstacles()[k].cls != ObstacleClass::kStairs) b.confirmed_ids.push_back(map.obstacles()[k].id);
-    removed += map.Update(b).removed;
-  }
-  EXPECT_EQ(removed, 2);
+  EXPECT_EQ(SettleStairsConfirmingTheRest(map), 2);
   ASSERT_EQ(map.obstacles().size(), 3u);
   EXPECT_NEAR(map.obstacles()[0].pose.y, -1.1, 1e-12);  // the box
   EXPECT_NEAR(map.obstacles()[1].height, 0.3, 1e-12);   // the wall
