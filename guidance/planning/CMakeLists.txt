@@ -1,5 +1,5 @@
 # Walking-primitive graph, Bullet collision world and the step-sequence search (seed 001 section 4).
-add_library(guidance_planning primitives.cpp collision_world.cpp step_checker.cpp planner.cpp)
+add_library(guidance_planning primitives.cpp collision_world.cpp step_checker.cpp guide_field.cpp planner.cpp)
 add_library(guidance::planning ALIAS guidance_planning)
 target_include_directories(guidance_planning PUBLIC ${PROJECT_SOURCE_DIR})
 # Bullet's package config gives paths relative to BULLET_ROOT_DIR (Debian) or absolute ones.

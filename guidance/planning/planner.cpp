@@ -1,5 +1,6 @@
 #include "guidance/planning/planner.h"
 
+#include "guidance/planning/guide_field.h"
 #include "guidance/planning/primitives.h"
 
 #include <algorithm>
@@ -1258,6 +1259,39 @@ PlanResult PlanGoal(Problem& pb, const PlanRequest& req, Deadline& dl) {
   const double rho = h.rho();
   const int n_targets = static_cast<int>(pb.targets.size());
   const double tol = req.goal_tolerance;
+  // The guide of the weighted passes: a path field per target, and the heading off its direction.
+  std::vector<GuideField> fields;
+  if (o.guided_passes && std::any_of(o.heuristic_weights.begin(), o.heuristic_weights.end(), [](double w) { return w > 1.0; })) {
+    std::vector<Polygon2> blocks;  // every obstacle to go around: no swing passes over one, however low
+    for (const auto& so : pb.checker->solids())
+      if (so.cls == ObstacleClass::kGoAround) blocks.push_back(so.enlarged);
+    for (const auto& t : pb.targets)
+      fields.emplace_back(blocks, req.area_F, t, std::vector<Eigen::Vector2d>{pb.root.stance.pose.p(), pb.root.swing.pose.p()},
+                          o.guide);
+  }
+  // The guide's cost per metre of the centre's path: walking it at the nominal step (a bound's rate, that
+  // of the longest step, makes short steps round an obstacle look like no progress).
+  double per_metre = 2 * rho, nearest = kInf;
+  for (const Primitive& p : r.primitives)
+    if (p.lateral == 0.0 && p.turn == 0.0 && p.length > 0 && std::abs(p.length - r.nominal_step_length) < nearest)
+      nearest = std::abs(p.length - r.nominal_step_length), per_metre = p.cost / p.length;
+  per_metre = std::max(per_metre, 2 * rho);
+  auto guide = [&](const Eigen::Vector2d& mid, double heading, int target) {
+    if (target >= n_targets) return 0.0;
+    const GuideField& f = fields[static_cast<size_t>(target)];
+    const double d = f.Distance(mid);
+    double v = 0.5 * per_metre * h.MidTravelAt(d, target);
+    const double fade = std::clamp((d - tol) / o.guide_turn_fade, 0.0, 1.0);
+    if (fade > 0 && o.guide_turn_cost > 0) {
+      const Eigen::Vector2d dir = f.Direction(mid), head(std::cos(heading), std::sin(heading));
+      v += o.guide_turn_cost * fade * std::abs(std::atan2(head.x() * dir.y() - head.y() * dir.x(), head.dot(dir)));
+    }
+    return v;
+  };
+  // The centre and heading of a state whose stance foot is at `stance` and swing foot at `swing`.
+  auto guide_of = [&](const Pose2& stance, const Pose2& swing, int target) {
+    return guide(0.5 * (stance.p() + swing.p()), stance.yaw + 0.5 * WrapAngle(swing.yaw - stance.yaw), target);
+  };
   auto exact = [&](GoalNode& n, const GoalNode* parent) {  // geodesics and h_T of a node
     const State& s = n.s;
     if (s.target >= n_targets) {
@@ -1319,6 +1353,7 @@ PlanResult PlanGoal(Problem& pb, const PlanRequest& req, Deadline& dl) {
     }
   }
   for (double w : o.heuristic_weights) {
+    const bool guided = w > 1.0 && !fields.empty();
     pending.clear(), expanded.clear(), exact_nodes.clear(), closed.Clear(), heap.clear();
     OpenList open{heap};
     int best_partial = -1;
@@ -1355,7 +1390,8 @@ PlanResult PlanGoal(Problem& pb, const PlanRequest& req, Deadline& dl) {
         const double f = g + hv;
         if (f >= best_cost - 1e-12) continue;  // cannot beat the incumbent
         pending.push_back({ei, i, g, target >= n_targets ? -2 : -1});  // -2: at the goal, h = 0 is exact
-        open.push({g + w * hv, g, f, static_cast<int>(pending.size() - 1)});
+        const double order = guided ? guide_of(t, ps.stance.pose, target) : hv;
+        open.push({g + w * order, g, f, static_cast<int>(pending.size() - 1)});
       }
     };
     expanded.push_back(root_node);
@@ -1389,7 +1425,7 @@ PlanResult PlanGoal(Problem& pb, const PlanRequest& req, Deadline& dl) {
           if (pd.g + hv >= best_cost - 1e-12) continue;
           exact_nodes.push_back({node.geo_stance, node.geo_swing, node.h_terminal});
           pending.push_back({pd.parent, pd.prim, pd.g, static_cast<int>(exact_nodes.size() - 1)});
-          open.push({pd.g + w * hv, pd.g, pd.g + hv, static_cast<int>(pending.size() - 1)});
+          open.push({guided ? top.key : pd.g + w * hv, pd.g, pd.g + hv, static_cast<int>(pending.size() - 1)});
           continue;
         }
       } else if (pd.exact >= 0) {
@@ -1407,8 +1443,10 @@ PlanResult PlanGoal(Problem& pb, const PlanRequest& req, Deadline& dl) {
       closed.Add(k, pd.g, node.s.depth);
       expanded.push_back(node);
       const int ei = static_cast<int>(expanded.size() - 1);
-      // The partial sequence kept for a deadline: the one that got closest, its edge penalties counted.
-      const double reach = node.h_terminal + node.border;
+      // The partial sequence kept for a deadline: the one that got closest (by the pass's order), its
+      // edge penalties counted.
+      const double reach =
+          (guided ? guide_of(node.s.stance.pose, node.s.swing.pose, node.s.target) : node.h_terminal) + node.border;
       if (reach < best_partial_h) best_partial_h = reach, best_partial = ei;
       if (terminal) {
         found = ei;
@@ -1435,6 +1473,7 @@ PlanResult PlanGoal(Problem& pb, const PlanRequest& req, Deadline& dl) {
   res.edges_checked = ex.checks();
   if (!best_steps.empty()) {
     res.status = aborted ? PlanResult::Status::kDeadline : PlanResult::Status::kFound;
+    if (aborted) res.refusal = refusals.best;
     res.steps = best_steps;
     res.cost = best_cost;
     res.reaches_target = best_reaches;
@@ -1595,6 +1634,14 @@ std::string PlannerOptions::Validate() const {
     return "planner: heuristic_max_cells must be in [16, 100000]";
   if (!(inside_tolerance >= 0) || inside_tolerance > 0.05) return "planner: inside_tolerance must be in [0, 0.05] m";
   if (!(surface_tolerance > 0) || !std::isfinite(surface_tolerance)) return "planner: surface_tolerance must be > 0 m";
+  if (!(guide.clearance >= 0) || guide.clearance > 1.0) return "planner: guide.clearance must be in [0, 1] m";
+  if (!(guide.cell >= 0.01) || guide.cell > 0.5) return "planner: guide.cell must be in [0.01, 0.5] m";
+  if (!(guide.inside_factor >= 1) || !std::isfinite(guide.inside_factor))
+    return "planner: guide.inside_factor must be finite and >= 1";
+  if (guide.max_cells < 100 || guide.max_cells > 1000000) return "planner: guide.max_cells must be in [100, 1000000]";
+  if (!(guide.margin >= 0) || guide.margin > 10) return "planner: guide.margin must be in [0, 10] m";
+  if (!(guide_turn_cost >= 0) || !std::isfinite(guide_turn_cost)) return "planner: guide_turn_cost must be >= 0";
+  if (!(guide_turn_fade > 0) || !std::isfinite(guide_turn_fade)) return "planner: guide_turn_fade must be > 0 m";
   if (heuristic_weights.empty()) return "planner: heuristic_weights must not be empty";
   for (size_t i = 0; i < heuristic_weights.size(); ++i) {
     if (!(heuristic_weights[i] >= 1.0) || !std::isfinite(heuristic_weights[i]))

@@ -1,6 +1,7 @@
 walkguide_test(planning_map_test SOURCES map_test.cpp LIBS guidance::map)
 walkguide_test(planning_collision_test SOURCES collision_test.cpp LIBS guidance::planning)
-walkguide_test(planning_planner_test SOURCES planner_test.cpp LIBS guidance::planning guidance::map)
+walkguide_test(planning_guide_field_test SOURCES guide_field_test.cpp LIBS guidance::planning)
+walkguide_test(planning_planner_test SOURCES planner_test.cpp LIBS guidance::planning guidance::map sim::files)
 walkguide_test(planning_equivalence_test SOURCES equivalence_test.cpp LIBS guidance::planning)
 walkguide_test(planning_property_test SOURCES property_test.cpp LIBS guidance::planning)
 walkguide_bench(planning_bench SOURCES planning_bench.cpp LIBS guidance::planning guidance::map)

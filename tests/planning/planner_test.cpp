@@ -3,6 +3,7 @@
 #include "guidance/planning/planner.h"
 #include "guidance/planning/primitives.h"
 #include "guidance/map/local_map.h"
+#include "sim/files/files.h"
 #include "independent_check.h"
 #include "test_robots.h"
 
@@ -271,6 +272,44 @@ TEST(Planner, JohnnieClimbsStairsOfUnequalRisesUnderANodeBudgetClosedLoop) {
   w.Init();
   ASSERT_NO_FATAL_FAILURE(WalkToGoal(w, 30));
   EXPECT_NEAR(w.stance_z, 0.219, 1e-9);
+}
+
+// A tall box 0.8 m wide, 1.6 m ahead, the goal 6.5 m away, under the node budget of the headless runs
+// with johnnie's shipped primitives. Unguided, no pass completes and the call returns the partial
+// sequence that got closest by the bound: straight at the box, ending in front of it, where johnnie, with
+// no step back, has been seen to end with no step left. The guided pass completes a sequence to the
+// horizon within a few dozen expansions, and it has turned to pass the box.
+PlanResult BudgetPlanTowardABox(bool guided, double box_y) {
+  const auto robot = sim::LoadRobotModel("johnnie");
+  EXPECT_TRUE(robot) << robot.error;
+  if (!robot) return {};
+  PlannerOptions o;
+  o.max_nodes = 4000;
+  o.guided_passes = guided;
+  PlanRequest req;
+  req.stance = Foot::kRight;
+  req.swing_pose = Pose2{0.0, 0.2, 0.0};
+  req.goal = Eigen::Vector2d(6.5, 0.1);
+  req.goal_tolerance = 0.075;
+  req.obstacles = {Box(1, ObstacleClass::kGoAround, 1.8, box_y, 0.0, 0.4, 0.8, 0.5)};
+  req.obstacles[0].sigma_pos = req.obstacles[0].sigma_size = 0.004;
+  req.area_F = Rect(-0.6, 7.5, -1.85, 2.05);
+  return PlanSteps(req, *robot.value, o);
+}
+
+TEST(Planner, UnderANodeBudgetTheGuidedPassTurnsAwayFromATallBoxInTime) {
+  for (const double box_y : {0.0, 0.15}) {
+    const PlanResult guided = BudgetPlanTowardABox(true, box_y), unguided = BudgetPlanTowardABox(false, box_y);
+    ASSERT_FALSE(guided.steps.empty());
+    ASSERT_FALSE(unguided.steps.empty());
+    EXPECT_EQ(guided.status, PlanResult::Status::kDeadline);  // the pass of weight 1 did not finish
+    EXPECT_EQ(guided.steps.size(), 12u) << box_y;            // the guided pass reached the horizon
+    EXPECT_LT(unguided.steps.size(), 12u) << box_y;
+    // Where the last foothold stands across the box's line (its half width is 0.4 m).
+    EXPECT_GT(std::abs(guided.steps.back().pose.y - box_y), 0.4) << box_y;
+    EXPECT_LT(std::abs(unguided.steps.back().pose.y - box_y), 0.4) << box_y;
+    EXPECT_GT(unguided.steps.back().pose.x, 1.2) << box_y;  // right in front of it
+  }
 }
 
 // The previous plan, continued after its first step, is the incumbent: with the budget spent at once

@@ -1,5 +1,6 @@
 // Benchmarks of the planner (CONTRACT timing targets: bart < 2 ms, johnnie around a box < 20 ms median).
 #include "guidance/map/local_map.h"
+#include "guidance/planning/guide_field.h"
 #include "guidance/planning/planner.h"
 #include "guidance/planning/step_checker.h"
 #include "test_robots.h"
@@ -110,12 +111,14 @@ void BM_JohnnieImperfectMap(benchmark::State& state) {
 }
 BENCHMARK(BM_JohnnieImperfectMap)->Unit(benchmark::kMillisecond);
 
-// The anytime search's first pass alone (weight 1.5): what a tight deadline returns.
+// The anytime search's first pass alone (weight 1.5): what a tight deadline returns; argument 1: ordered
+// by the guide (PlannerOptions::guided_passes), 0: by the bound (the default).
 void BM_JohnnieAroundBoxTo3mFirstPass(benchmark::State& state) {
   const RobotModel johnnie = Johnnie();
   const PlanRequest req = JohnnieBox();
   PlannerOptions o;
   o.heuristic_weights = {1.5};
+  o.guided_passes = state.range(0) != 0;
   PlanResult r;
   for (auto _ : state) {
     r = PlanSteps(req, johnnie, o);
@@ -125,7 +128,23 @@ void BM_JohnnieAroundBoxTo3mFirstPass(benchmark::State& state) {
   state.counters["cost"] = r.cost;
   state.counters["reaches"] = r.reaches_target;
 }
-BENCHMARK(BM_JohnnieAroundBoxTo3mFirstPass)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_JohnnieAroundBoxTo3mFirstPass)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond);
+
+// The guide field a goal search builds per target: a generated scene's area (8.4 x 3.9 m) with two tall
+// boxes, at the default grid step.
+void BM_GuideField(benchmark::State& state) {
+  const Polygon2 area = {{-0.6, -1.95}, {7.8, -1.95}, {7.8, 1.95}, {-0.6, 1.95}};
+  const std::vector<Polygon2> boxes = {RectangleCorners({2.0, 0.3}, 0.4, 0.55, 0.45),
+                                       RectangleCorners({3.5, 0.0}, -0.2, 0.45, 0.45)};
+  double d = 0.0;
+  for (auto _ : state) {
+    const GuideField f(boxes, area, {7.0, 0.0}, {{0.0, 0.0}});
+    d = f.Distance({0.0, 0.0});
+    benchmark::DoNotOptimize(d);
+  }
+  state.counters["distance"] = d;
+}
+BENCHMARK(BM_GuideField)->Unit(benchmark::kMicrosecond);
 
 // One swing-foot check (limits, corridor, Bullet sweep) of a step over a barrier.
 void BM_SwingCheckOverBarrier(benchmark::State& state) {
