@@ -1261,6 +1261,7 @@ PlanResult PlanGoal(Problem& pb, const PlanRequest& req, Deadline& dl) {
   const double tol = req.goal_tolerance;
   // The guide of the weighted passes: a path field per target, and the heading off its direction.
   std::vector<GuideField> fields;
+  double per_metre = 2 * rho;  // the guide's cost per metre of the centre's path
   if (o.guided_passes && std::any_of(o.heuristic_weights.begin(), o.heuristic_weights.end(), [](double w) { return w > 1.0; })) {
     std::vector<Polygon2> blocks;  // every obstacle to go around: no swing passes over one, however low
     for (const auto& so : pb.checker->solids())
@@ -1268,14 +1269,13 @@ PlanResult PlanGoal(Problem& pb, const PlanRequest& req, Deadline& dl) {
     for (const auto& t : pb.targets)
       fields.emplace_back(blocks, req.area_F, t, std::vector<Eigen::Vector2d>{pb.root.stance.pose.p(), pb.root.swing.pose.p()},
                           o.guide);
+    // Walking the path at the nominal step: the bound's rate, that of the longest step, makes short steps
+    // round an obstacle look like no progress.
+    double nearest = kInf;
+    for (const Primitive& p : r.primitives)
+      if (p.lateral == 0.0 && p.turn == 0.0 && p.length > 0 && std::abs(p.length - r.nominal_step_length) < nearest)
+        nearest = std::abs(p.length - r.nominal_step_length), per_metre = std::max(2 * rho, p.cost / p.length);
   }
-  // The guide's cost per metre of the centre's path: walking it at the nominal step (a bound's rate, that
-  // of the longest step, makes short steps round an obstacle look like no progress).
-  double per_metre = 2 * rho, nearest = kInf;
-  for (const Primitive& p : r.primitives)
-    if (p.lateral == 0.0 && p.turn == 0.0 && p.length > 0 && std::abs(p.length - r.nominal_step_length) < nearest)
-      nearest = std::abs(p.length - r.nominal_step_length), per_metre = p.cost / p.length;
-  per_metre = std::max(per_metre, 2 * rho);
   auto guide = [&](const Eigen::Vector2d& mid, double heading, int target) {
     if (target >= n_targets) return 0.0;
     const GuideField& f = fields[static_cast<size_t>(target)];
@@ -1443,10 +1443,9 @@ PlanResult PlanGoal(Problem& pb, const PlanRequest& req, Deadline& dl) {
       closed.Add(k, pd.g, node.s.depth);
       expanded.push_back(node);
       const int ei = static_cast<int>(expanded.size() - 1);
-      // The partial sequence kept for a deadline: the one that got closest (by the pass's order), its
-      // edge penalties counted.
-      const double reach =
-          (guided ? guide_of(node.s.stance.pose, node.s.swing.pose, node.s.target) : node.h_terminal) + node.border;
+      // The partial sequence kept for a deadline: the one that got closest (by the pass's order: a guided
+      // key is g + w guide), its edge penalties counted.
+      const double reach = (guided ? (top.key - pd.g) / w : node.h_terminal) + node.border;
       if (reach < best_partial_h) best_partial_h = reach, best_partial = ei;
       if (terminal) {
         found = ei;

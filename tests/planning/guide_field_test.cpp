@@ -39,7 +39,7 @@ TEST(GuideField, AroundABoxItIsThePathKeepingTheClearanceAndTurnsAwayEarly) {
   // From in front of the box the path leaves sideways, from far away it already bends off the line.
   EXPECT_GT(AngleBetween(f.Direction({1.4, 0.02}), {1, 0}), 0.6);
   EXPECT_GT(AngleBetween(f.Direction(start), {1, 0}), 0.15);
-  // Beside the box and beyond it, straight on.
+  // Beyond the box, straight on.
   EXPECT_LT(AngleBetween(f.Direction({3.0, 0.0}), {1, 0}), 0.06);
 }
 

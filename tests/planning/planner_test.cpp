@@ -303,8 +303,9 @@ TEST(Planner, UnderANodeBudgetTheGuidedPassTurnsAwayFromATallBoxInTime) {
     ASSERT_FALSE(guided.steps.empty());
     ASSERT_FALSE(unguided.steps.empty());
     EXPECT_EQ(guided.status, PlanResult::Status::kDeadline);  // the pass of weight 1 did not finish
-    EXPECT_EQ(guided.steps.size(), 12u) << box_y;            // the guided pass reached the horizon
-    EXPECT_LT(unguided.steps.size(), 12u) << box_y;
+    const size_t horizon = static_cast<size_t>(PlannerOptions{}.horizon_steps);
+    EXPECT_EQ(guided.steps.size(), horizon) << box_y;  // the guided pass reached the horizon
+    EXPECT_LT(unguided.steps.size(), horizon) << box_y;
     // Where the last foothold stands across the box's line (its half width is 0.4 m).
     EXPECT_GT(std::abs(guided.steps.back().pose.y - box_y), 0.4) << box_y;
     EXPECT_LT(std::abs(unguided.steps.back().pose.y - box_y), 0.4) << box_y;
