@@ -59,6 +59,12 @@ struct PlannerOptions {
   // few cm only: around an obstacle the robot takes the open side rather than squeeze along the edge.
   double border_clearance = 0.35;
   double border_cost = 1.0;              // 0: off
+  // m: the swings of the steps after the first meet each obstacle to step over grown by about this much
+  // (its sigma_pos raised by step_over_slack / k_sigma). The stance a plan leads to in front of a barrier
+  // is seen again before the step over it is taken; without slack that step had none, and the next view
+  // (5 mm nearer) or a foot landing 3 mm long left the robot before the barrier with no step allowed.
+  // The step taken is checked with the plain margins. 0: off.
+  double step_over_slack = 0.02;
   std::string Validate() const;
 };
 
