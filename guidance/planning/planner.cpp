@@ -1276,20 +1276,16 @@ PlanResult PlanGoal(Problem& pb, const PlanRequest& req, Deadline& dl) {
   const double tol = req.goal_tolerance;
   // The guide of the weighted passes: a path field per target, and the heading off its direction.
   std::vector<GuideField> fields;
-  double per_metre = 2 * rho;  // the guide's cost per metre of the centre's path
+  const double per_metre = 2 * rho;  // the guide's cost per metre of the centre's path
   if (o.guided_passes && std::any_of(o.heuristic_weights.begin(), o.heuristic_weights.end(), [](double w) { return w > 1.0; })) {
-    std::vector<Polygon2> blocks;  // every obstacle to go around: no swing passes over one, however low
+    // Obstacles too tall for any swing to pass over: the path keeps clear of them. A low one stays
+    // open to the path, since stepping over it is often the way (and the bound's straight line too).
+    std::vector<Polygon2> blocks;
     for (const auto& so : pb.checker->solids())
-      if (so.cls == ObstacleClass::kGoAround) blocks.push_back(so.enlarged);
+      if (so.cls == ObstacleClass::kGoAround && so.z_top > r.limits.max_step_over_height) blocks.push_back(so.enlarged);
     for (const auto& t : pb.targets)
       fields.emplace_back(blocks, req.area_F, t, std::vector<Eigen::Vector2d>{pb.root.stance.pose.p(), pb.root.swing.pose.p()},
                           o.guide);
-    // Walking the path at the nominal step: the bound's rate, that of the longest step, makes short steps
-    // round an obstacle look like no progress.
-    double nearest = kInf;
-    for (const Primitive& p : r.primitives)
-      if (p.lateral == 0.0 && p.turn == 0.0 && p.length > 0 && std::abs(p.length - r.nominal_step_length) < nearest)
-        nearest = std::abs(p.length - r.nominal_step_length), per_metre = std::max(2 * rho, p.cost / p.length);
   }
   auto guide = [&](const Eigen::Vector2d& mid, double heading, int target) {
     if (target >= n_targets) return 0.0;
