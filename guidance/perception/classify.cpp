@@ -146,7 +146,6 @@ Profile BuildProfile(const View& view, const Segments& S, const std::vector<Floo
   double below_key = 0.0;  // px, the last consumed edge's farthest key (the base's is 0)
   for (size_t k = 0; k < clusters.size(); ++k) {
     const bool riser_top = ((k + hidden) % 2 == 0);
-
     double acc = 0, w = 0;
     std::vector<EdgeUse> uses;
     bool ok = true;
