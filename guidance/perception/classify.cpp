@@ -122,13 +122,15 @@ Profile BuildProfile(const View& view, const Segments& S, const std::vector<Floo
     if (k > o.same_edge_px) cands.push_back({k, j});
   }
   std::sort(cands.begin(), cands.end(), [](const Cand& a, const Cand& b) { return a.key < b.key; });
-  std::vector<std::vector<int>> clusters;
-  std::vector<double> lowest, farthest;  // px, each cluster's keys nearest to and farthest from the base
-  double last = -1e9;
+  struct Cluster {
+    std::vector<int> segs;
+    double nearest = 0, farthest = 0;  // px, its keys nearest to and farthest from the base
+  };
+  std::vector<Cluster> clusters;
   for (const auto& c : cands) {
-    if (clusters.empty() || c.key - last > o.same_edge_px) clusters.emplace_back(), lowest.push_back(c.key), farthest.emplace_back();
-    clusters.back().push_back(c.seg);
-    last = farthest.back() = c.key;
+    if (clusters.empty() || c.key - clusters.back().farthest > o.same_edge_px) clusters.push_back({{}, c.key, c.key});
+    clusters.back().segs.push_back(c.seg);
+    clusters.back().farthest = c.key;
   }
 
   // Alternation (seed 000, 3.C: points from the base by eqs. (1), (2), (4), (5)): a riser's top edge
@@ -149,7 +151,7 @@ Profile BuildProfile(const View& view, const Segments& S, const std::vector<Floo
     double acc = 0, w = 0;
     std::vector<EdgeUse> uses;
     bool ok = true;
-    for (int j : clusters[k]) {
+    for (int j : clusters[k].segs) {
       const Segment& s = S[j];
       std::optional<Eigen::Vector3d> A, B;
       if (riser_top) {
@@ -178,7 +180,7 @@ Profile BuildProfile(const View& view, const Segments& S, const std::vector<Floo
       below_lo = a, below_hi = b;
     }
     const double val = acc / w;
-    const double gap = lowest[k] - below_key;
+    const double gap = clusters[k].nearest - below_key;
     if (riser_top && gap < o.min_riser_px && (val - z) / std::max(gap, 1.0) > o.max_rise_error_m) {
       P.interrupted = true;
       break;
@@ -193,7 +195,7 @@ Profile BuildProfile(const View& view, const Segments& S, const std::vector<Floo
       t = val;
     }
     P.edges = static_cast<int>(k) + 1 + hidden;
-    below_key = farthest[k];
+    below_key = clusters[k].farthest;
     for (const auto& u : uses) {
       P.ext_lo = std::min({P.ext_lo, P.d.dot(u.p0_F.head<2>()), P.d.dot(u.p1_F.head<2>())});
       P.ext_hi = std::max({P.ext_hi, P.d.dot(u.p0_F.head<2>()), P.d.dot(u.p1_F.head<2>())});

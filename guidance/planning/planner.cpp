@@ -787,7 +787,7 @@ class GoalHeuristic {
  public:
   GoalHeuristic(const Problem& pb, double tolerance) : tol_(tolerance), targets_(pb.targets) {
     const RobotModel& r = *pb.active;
-    Expander ex(r, *pb.checker, pb.ahead.get(), pb.options, false);
+    Expander ex(r, *pb.checker, nullptr, pb.options, false);  // only places footholds, checks none
     std::vector<double> travel(r.primitives.size(), 1e-6);
     double spread = (pb.root.stance.pose.p() - pb.root.swing.pose.p()).norm();
     for (size_t j = 0; j < r.primitives.size(); ++j) {
