@@ -38,8 +38,7 @@ class GuideField {
   Eigen::Vector2d Direction(const Eigen::Vector2d& p) const;
 
  private:
-  size_t Index(int ix, int iy) const { return static_cast<size_t>(iy) * static_cast<size_t>(nx_) + static_cast<size_t>(ix); }
-  double At(int ix, int iy) const { return value_[Index(ix, iy)]; }
+  double At(int ix, int iy) const { return value_[static_cast<size_t>(iy) * static_cast<size_t>(nx_) + static_cast<size_t>(ix)]; }
   double Interpolate(const Eigen::Vector2d& p) const;  // bilinear, of the cell-centre values
 
   Eigen::Vector2d origin_;  // centre of cell (0, 0)
