@@ -15,6 +15,8 @@ std::string ClassifyOptions::Validate() const {
   if (!(rect_angle_rad > 0 && rect_angle_rad < 0.7)) return "rect_angle_rad: must be in (0, 0.7)";
   if (!(collinear_offset_m > 0)) return "collinear_offset_m: must be > 0";
   if (!(same_edge_px > 0)) return "same_edge_px: must be > 0";
+  if (!(min_riser_px >= 0) || !std::isfinite(min_riser_px) || !(max_rise_error_m > 0))
+    return "min_riser_px, max_rise_error_m: must be >= 0 (error > 0)";
   if (!(min_rise_m > 0 && min_depth_m > 0)) return "min_rise_m, min_depth_m: must be > 0";
   if (!(max_length_m > 0 && max_height_m > 0)) return "max_length_m, max_height_m: must be > 0";
   if (!(min_base_length_m >= 0)) return "min_base_length_m: must be >= 0";
@@ -109,20 +111,26 @@ Profile BuildProfile(const View& view, const Segments& S, const std::vector<Floo
     if (vertical[j]) continue;
     const Segment& s = S[j];
     if (SinAngle(s.Dir(), view.ImageDirection(d3, Mid(s))) > sin_par) continue;
-    const Eigen::Vector2d sd = s.Dir();
+    // The key: where the line through the segment's middle toward the side's vanishing point crosses
+    // the vertical through the base's middle. A short piece's own direction, extended that far, would
+    // scatter the pieces of one broken edge over several clusters.
+    const Eigen::Vector2d sm = Mid(s), sd = view.ImageDirection(d3, sm);
     const double cr = up0.x() * sd.y() - up0.y() * sd.x();
     if (std::abs(cr) < 1e-6) continue;
-    const Eigen::Vector2d w = s.a - m0;
+    const Eigen::Vector2d w = sm - m0;
     const double k = (w.x() * sd.y() - w.y() * sd.x()) / cr;
     if (k > o.same_edge_px) cands.push_back({k, j});
   }
   std::sort(cands.begin(), cands.end(), [](const Cand& a, const Cand& b) { return a.key < b.key; });
-  std::vector<std::vector<int>> clusters;
-  double last = -1e9;
+  struct Cluster {
+    std::vector<int> segs;
+    double nearest = 0, farthest = 0;  // px, its keys nearest to and farthest from the base
+  };
+  std::vector<Cluster> clusters;
   for (const auto& c : cands) {
-    if (clusters.empty() || c.key - last > o.same_edge_px) clusters.emplace_back();
-    clusters.back().push_back(c.seg);
-    last = c.key;
+    if (clusters.empty() || c.key - clusters.back().farthest > o.same_edge_px) clusters.push_back({{}, c.key, c.key});
+    clusters.back().segs.push_back(c.seg);
+    clusters.back().farthest = c.key;
   }
 
   // Alternation (seed 000, 3.C: points from the base by eqs. (1), (2), (4), (5)): a riser's top edge
@@ -137,12 +145,13 @@ Profile BuildProfile(const View& view, const Segments& S, const std::vector<Floo
   }
   const Eigen::Vector3d n3(P.nrm.x(), P.nrm.y(), 0);
   double below_lo = P.lo, below_hi = P.hi;  // along d: the base, then the last riser's top edge
+  double below_key = 0.0;  // px, the last consumed edge's farthest key (the base's is 0)
   for (size_t k = 0; k < clusters.size(); ++k) {
     const bool riser_top = ((k + hidden) % 2 == 0);
     double acc = 0, w = 0;
     std::vector<EdgeUse> uses;
     bool ok = true;
-    for (int j : clusters[k]) {
+    for (int j : clusters[k].segs) {
       const Segment& s = S[j];
       std::optional<Eigen::Vector3d> A, B;
       if (riser_top) {
@@ -171,6 +180,11 @@ Profile BuildProfile(const View& view, const Segments& S, const std::vector<Floo
       below_lo = a, below_hi = b;
     }
     const double val = acc / w;
+    const double gap = clusters[k].nearest - below_key;
+    if (riser_top && gap < o.min_riser_px && (val - z) / std::max(gap, 1.0) > o.max_rise_error_m) {
+      P.interrupted = true;
+      break;
+    }
     if (riser_top) {
       if (val - z < o.min_rise_m || val > o.max_height_m || val > view.c_F.z() - o.min_rise_m) break;
       z = val;
@@ -181,6 +195,7 @@ Profile BuildProfile(const View& view, const Segments& S, const std::vector<Floo
       t = val;
     }
     P.edges = static_cast<int>(k) + 1 + hidden;
+    below_key = clusters[k].farthest;
     for (const auto& u : uses) {
       P.ext_lo = std::min({P.ext_lo, P.d.dot(u.p0_F.head<2>()), P.d.dot(u.p1_F.head<2>())});
       P.ext_hi = std::max({P.ext_hi, P.d.dot(u.p0_F.head<2>()), P.d.dot(u.p1_F.head<2>())});

@@ -24,6 +24,13 @@ struct ClassifyOptions {
   // the one below by at least this fraction of the shorter. A staircase's side face has its treads'
   // edges one after the other along the base instead.
   double riser_overlap = 0.5;        // 1
+  // A riser whose top edge lies closer than min_riser_px (along the profile) to the edge below it is
+  // seen nearly edge-on: the blur and the edge detector's smoothing pull the two lines up to a pixel
+  // together. When a pixel there is worth more than max_rise_error_m of height (seen from above, close
+  // by: an 8 cm barrier 0.2 m ahead, its face 3 px tall, read 10.8 cm), the riser's height is not
+  // measured and the profile ends below it. A low barrier farther off (2.3 cm in 4 px) keeps its height.
+  double min_riser_px = 5.0;
+  double max_rise_error_m = 0.01;
   double min_rise_m = 0.01;          // smaller height steps are not steps
   double min_depth_m = 0.012;        // smaller depth steps are not treads
   double max_length_m = 3.0;         // larger reconstructions are rejected

@@ -2,6 +2,8 @@
 
 #include "guidance/perception/view.h"
 
+#include <opencv2/imgproc.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <numeric>
@@ -326,6 +328,25 @@ SceneAnalysis AnalyseScene(const Segments& segments, const CameraIntrinsics& K, 
       }
       members.insert(members.end(), next.begin(), next.end());
       frontier.swap(next);
+    }
+    // Seed 000, 3.B: E_i holds the object's other edges inside its image, also those joined to nothing.
+    // A dark staircase's tread edges break into pieces under the noise, and the pieces inside its
+    // outline meet no chain. Inside the outline's convex hull nothing else can show: the object hides
+    // what lies behind it.
+    std::vector<cv::Point2f> ends;
+    for (int i : members) ends.emplace_back(S[i].a.x(), S[i].a.y()), ends.emplace_back(S[i].b.x(), S[i].b.y());
+    std::vector<cv::Point2f> hull_cv;
+    if (ends.size() >= 3) cv::convexHull(ends, hull_cv);
+    Polygon2 hull;
+    for (const auto& q : hull_cv) hull.emplace_back(q.x, q.y);
+    if (hull.size() >= 3) {
+      for (int j = 0; j < n; ++j) {
+        if (taken[j] || sa.labels[j] == SegmentLabel::kBoundary) continue;
+        if (!PointInPolygon(hull, S[j].a) || !PointInPolygon(hull, S[j].b)) continue;
+        taken[j] = 1;
+        obj.edges.push_back(j);
+        sa.labels[j] = SegmentLabel::kObject;
+      }
     }
   }
   return sa;

@@ -43,7 +43,7 @@ GuideField::GuideField(const std::vector<Polygon2>& blocks, const Polygon2& area
     for (int iy = 0; iy < ny_; ++iy)
       for (int ix = 0; ix < nx_; ++ix)
         if (InBand(centre(ix, iy), area, o.clearance, true))
-          factor[static_cast<size_t>(iy) * static_cast<size_t>(nx_) + static_cast<size_t>(ix)] = o.inside_factor;
+          factor[Index(ix, iy)] = o.inside_factor;
   for (const Polygon2& b : blocks) {  // only the cells near the block's bounds
     Eigen::Vector2d blo = b.front(), bhi = b.front();
     for (const auto& v : b) blo = blo.cwiseMin(v), bhi = bhi.cwiseMax(v);
@@ -52,7 +52,7 @@ GuideField::GuideField(const std::vector<Polygon2>& blocks, const Polygon2& area
     for (int iy = std::max(0, static_cast<int>(std::floor(g0.y()))); iy <= std::min(ny_ - 1, static_cast<int>(std::ceil(g1.y()))); ++iy)
       for (int ix = std::max(0, static_cast<int>(std::floor(g0.x()))); ix <= std::min(nx_ - 1, static_cast<int>(std::ceil(g1.x()))); ++ix)
         if (InBand(centre(ix, iy), b, o.clearance, false))
-          factor[static_cast<size_t>(iy) * static_cast<size_t>(nx_) + static_cast<size_t>(ix)] = o.inside_factor;
+          factor[Index(ix, iy)] = o.inside_factor;
   }
 
   // Fast marching (the eikonal equation |grad T| = factor, first order): unlike a graph's shortest
@@ -69,13 +69,13 @@ GuideField::GuideField(const std::vector<Polygon2>& blocks, const Polygon2& area
        iy <= std::min(ny_ - 1, static_cast<int>(std::floor(t.y())) + reach); ++iy)
     for (int ix = std::max(0, static_cast<int>(std::floor(t.x())) - reach + 1);
          ix <= std::min(nx_ - 1, static_cast<int>(std::floor(t.x())) + reach); ++ix) {
-      const size_t i = static_cast<size_t>(iy) * static_cast<size_t>(nx_) + static_cast<size_t>(ix);
+      const size_t i = Index(ix, iy);
       value_[i] = (origin_ + cell_ * Eigen::Vector2d(ix, iy) - target).norm() * factor[i];
       open.emplace(value_[i], static_cast<int>(i));
     }
   auto known = [&](int ix, int iy) {
     if (ix < 0 || iy < 0 || ix >= nx_ || iy >= ny_) return kInf;
-    const size_t i = static_cast<size_t>(iy) * static_cast<size_t>(nx_) + static_cast<size_t>(ix);
+    const size_t i = Index(ix, iy);
     return done[i] ? value_[i] : kInf;
   };
   while (!open.empty()) {
@@ -88,7 +88,7 @@ GuideField::GuideField(const std::vector<Polygon2>& blocks, const Polygon2& area
     for (const auto& m : kNext) {
       const int jx = ix + m[0], jy = iy + m[1];
       if (jx < 0 || jy < 0 || jx >= nx_ || jy >= ny_) continue;
-      const size_t j = static_cast<size_t>(jy) * static_cast<size_t>(nx_) + static_cast<size_t>(jx);
+      const size_t j = Index(jx, jy);
       if (done[j]) continue;
       const double a = std::min(known(jx - 1, jy), known(jx + 1, jy));
       const double b = std::min(known(jx, jy - 1), known(jx, jy + 1));

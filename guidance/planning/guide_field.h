@@ -38,7 +38,8 @@ class GuideField {
   Eigen::Vector2d Direction(const Eigen::Vector2d& p) const;
 
  private:
-  double At(int ix, int iy) const { return value_[static_cast<size_t>(iy) * static_cast<size_t>(nx_) + static_cast<size_t>(ix)]; }
+  size_t Index(int ix, int iy) const { return static_cast<size_t>(iy) * static_cast<size_t>(nx_) + static_cast<size_t>(ix); }
+  double At(int ix, int iy) const { return value_[Index(ix, iy)]; }
   double Interpolate(const Eigen::Vector2d& p) const;  // bilinear, of the cell-centre values
 
   Eigen::Vector2d origin_;  // centre of cell (0, 0)

@@ -160,8 +160,11 @@ MemoStore& ThreadMemo() {
 class Expander {
  public:
   // With cache, the memo is the thread's workspace: one cached expander per thread at a time.
-  Expander(const RobotModel& robot, const StepChecker& checker, const PlannerOptions& options, bool cache)
-      : robot_(robot), checker_(checker), options_(options), cache_(cache), memo_(cache ? ThreadMemo() : own_) {
+  // `ahead` checks the swings of the steps after the first (Problem::ahead); null: `checker` does.
+  Expander(const RobotModel& robot, const StepChecker& checker, const StepChecker* ahead, const PlannerOptions& options,
+           bool cache)
+      : robot_(robot), checker_(checker), ahead_(ahead != nullptr ? *ahead : checker), options_(options), cache_(cache),
+        memo_(cache ? ThreadMemo() : own_) {
     memo_.Clear();
   }
 
@@ -229,14 +232,15 @@ class Expander {
   }
   // placed: a is where the foot stands now (the root's swing foot).
   const SwingResult& Swing(const Foothold& a, const Foothold& b, double c, bool placed) {
-    if (!cache_) return ++checks_, last_swing_ = checker_.CheckSwing(a, b, c, placed);
+    const StepChecker& checker = placed ? checker_ : ahead_;
+    if (!cache_) return ++checks_, last_swing_ = checker.CheckSwing(a, b, c, placed);
     const double q = options_.key_quantum;
     const EdgeKey k{{Q(a.pose.x, q), Q(a.pose.y, q), Q(a.pose.yaw, q), Q(a.z, q), Q(b.pose.x, q), Q(b.pose.y, q),
                      Q(b.pose.yaw, q), (Q(c, q) * 7919 + Q(b.z, q)) * 2 + (placed ? 1 : 0)}};
     const auto [i, inserted] = swing_index_.FindOrInsert(k, static_cast<int>(swing_.size()));
     if (inserted) {
       ++checks_;
-      last_swing_ = checker_.CheckSwing(a, b, c, placed);
+      last_swing_ = checker.CheckSwing(a, b, c, placed);
       swing_.push_back({last_swing_.ok, {{0, 0, 0}, last_swing_.apex_z, -1}, Keep(last_swing_.ok, last_swing_.refusal)});
       return last_swing_;
     }
@@ -249,6 +253,7 @@ class Expander {
 
   const RobotModel& robot_;
   const StepChecker& checker_;
+  const StepChecker& ahead_;
   const PlannerOptions& options_;
   bool cache_;
   long checks_ = 0, lookups_ = 0;
@@ -301,6 +306,9 @@ struct Problem {
   RobotModel straight_robot;     // straight walking: only the primitives without side step or turn
   const RobotModel* active = nullptr;
   std::unique_ptr<StepChecker> checker;
+  // The swings after the first step meet the obstacles to step over grown by step_over_slack; null when
+  // there are none (or no slack).
+  std::unique_ptr<StepChecker> ahead;
   PrimitiveGraph graph;
   State root;
   double stance_map_z = 0.0, swing_map_z = 0.0;  // the surface the map has under each current foot
@@ -319,6 +327,13 @@ struct Problem {
       active = &straight_robot;
     }
     checker = std::make_unique<StepChecker>(req.obstacles, req.area_F, *active, o.check);
+    if (o.step_over_slack > 0 &&
+        std::any_of(req.obstacles.begin(), req.obstacles.end(), [](const Obstacle& ob) { return ob.cls == ObstacleClass::kStepOver; })) {
+      std::vector<Obstacle> grown = req.obstacles;
+      for (Obstacle& ob : grown)
+        if (ob.cls == ObstacleClass::kStepOver) ob.sigma_pos += o.step_over_slack / o.check.k_sigma;
+      ahead = std::make_unique<StepChecker>(grown, req.area_F, *active, o.check);
+    }
     graph = BuildPrimitiveGraph(*active, {req.previous_step_length});
     root.stance = checker->SurfaceAt(Pose2{});
     stance_map_z = root.stance.z;
@@ -445,7 +460,7 @@ double Ratio(const std::vector<int>& seq, const RobotModel& r, double l0) {
 class StraightGraph {
  public:
   StraightGraph(Problem& pb, const Lane& lane, Deadline& dl, RefusalKeeper& refusals)
-      : pb_(pb), lane_(lane), dl_(dl), refusals_(refusals), ex_(*pb.active, *pb.checker, pb.options, true) {}
+      : pb_(pb), lane_(lane), dl_(dl), refusals_(refusals), ex_(*pb.active, *pb.checker, pb.ahead.get(), pb.options, true) {}
 
   // False when the deadline or max_nodes interrupted it.
   bool Build() {
@@ -616,7 +631,7 @@ std::vector<PlannedStep> ToSteps(const std::vector<int>& seq, const std::vector<
 
 // Nominal walking (seed 001 section 4): the step length nearest l_n that the graph allows after l_0.
 bool Nominal(Problem& pb, const PlanRequest& req, PlanResult* res, RefusalKeeper& refusals) {
-  Expander ex(*pb.active, *pb.checker, pb.options, false);
+  Expander ex(*pb.active, *pb.checker, pb.ahead.get(), pb.options, false);
   State s = pb.root;
   std::vector<int> seq;
   std::vector<State> states{s};
@@ -713,7 +728,7 @@ PlanResult PlanStraightExhaustive(Problem& pb, const PlanRequest& req) {
       return res;
     }
   }
-  Expander ex(*pb.active, *pb.checker, pb.options, false);
+  Expander ex(*pb.active, *pb.checker, pb.ahead.get(), pb.options, false);
   std::vector<int> seq, best;
   std::vector<State> states{pb.root}, best_states;
   std::vector<double> apex, best_apex;
@@ -772,7 +787,7 @@ class GoalHeuristic {
  public:
   GoalHeuristic(const Problem& pb, double tolerance) : tol_(tolerance), targets_(pb.targets) {
     const RobotModel& r = *pb.active;
-    Expander ex(r, *pb.checker, pb.options, false);
+    Expander ex(r, *pb.checker, nullptr, pb.options, false);  // only places footholds, checks none
     std::vector<double> travel(r.primitives.size(), 1e-6);
     double spread = (pb.root.stance.pose.p() - pb.root.swing.pose.p()).norm();
     for (size_t j = 0; j < r.primitives.size(); ++j) {
@@ -1261,20 +1276,16 @@ PlanResult PlanGoal(Problem& pb, const PlanRequest& req, Deadline& dl) {
   const double tol = req.goal_tolerance;
   // The guide of the weighted passes: a path field per target, and the heading off its direction.
   std::vector<GuideField> fields;
-  double per_metre = 2 * rho;  // the guide's cost per metre of the centre's path
+  const double per_metre = 2 * rho;  // the guide's cost per metre of the centre's path
   if (o.guided_passes && std::any_of(o.heuristic_weights.begin(), o.heuristic_weights.end(), [](double w) { return w > 1.0; })) {
-    std::vector<Polygon2> blocks;  // every obstacle to go around: no swing passes over one, however low
+    // Obstacles too tall for any swing to pass over: the path keeps clear of them. A low one stays
+    // open to the path, since stepping over it is often the way (and the bound's straight line too).
+    std::vector<Polygon2> blocks;
     for (const auto& so : pb.checker->solids())
-      if (so.cls == ObstacleClass::kGoAround) blocks.push_back(so.enlarged);
+      if (so.cls == ObstacleClass::kGoAround && so.z_top > r.limits.max_step_over_height) blocks.push_back(so.enlarged);
     for (const auto& t : pb.targets)
       fields.emplace_back(blocks, req.area_F, t, std::vector<Eigen::Vector2d>{pb.root.stance.pose.p(), pb.root.swing.pose.p()},
                           o.guide);
-    // Walking the path at the nominal step: the bound's rate, that of the longest step, makes short steps
-    // round an obstacle look like no progress.
-    double nearest = kInf;
-    for (const Primitive& p : r.primitives)
-      if (p.lateral == 0.0 && p.turn == 0.0 && p.length > 0 && std::abs(p.length - r.nominal_step_length) < nearest)
-        nearest = std::abs(p.length - r.nominal_step_length), per_metre = std::max(2 * rho, p.cost / p.length);
   }
   auto guide = [&](const Eigen::Vector2d& mid, double heading, int target) {
     if (target >= n_targets) return 0.0;
@@ -1316,7 +1327,7 @@ PlanResult PlanGoal(Problem& pb, const PlanRequest& req, Deadline& dl) {
                                o.heuristic_max_cells);
   const std::shared_ptr<const TravelTables> tables = TravelTablesFor(r, pb.graph, o.heuristic_grid, cells);
   const SearchBound bound(*tables, r, rho, o.horizon_steps);
-  Expander ex(r, *pb.checker, o, true);
+  Expander ex(r, *pb.checker, pb.ahead.get(), o, true);
   GoalScratch& ws = ThreadGoalScratch();
   auto& pending = ws.pending;
   auto& expanded = ws.expanded;
@@ -1503,7 +1514,7 @@ PlanResult PlanGoalExhaustive(Problem& pb, const PlanRequest& req) {
     return res;
   }
   const GoalHeuristic h(pb, req.goal_tolerance);
-  Expander ex(r, *pb.checker, pb.options, false);
+  Expander ex(r, *pb.checker, pb.ahead.get(), pb.options, false);
   const int n_targets = static_cast<int>(pb.targets.size());
   std::vector<GoalNode> path{{pb.root, -1, -1, 0.0, 0.0}};
   std::vector<GoalNode> best_path;
@@ -1590,6 +1601,11 @@ PlanResult Run(const PlanRequest& req, const RobotModel& robot, const PlannerOpt
   }
   Deadline dl{t0, req.deadline_ms, std::max(1, options.deadline_check_interval)};
   res = body(pb, dl);
+  // No sequence with the slack before a barrier: the plain margins decide (the step taken meets them anyway).
+  if (res.status == PlanResult::Status::kBlocked && res.steps.empty() && pb.ahead) {
+    pb.ahead.reset();
+    res = body(pb, dl);
+  }
   // Whether the first swing lifts straight up (the search keeps only whether a swing is clear; only the
   // foot standing now may lift so, so the later steps never do).
   if (!res.steps.empty()) {
@@ -1628,6 +1644,7 @@ std::string PlannerOptions::Validate() const {
   if (max_ratio_iterations < 1) return "planner: max_ratio_iterations must be >= 1";
   if (!(border_clearance > 0) || !std::isfinite(border_clearance)) return "planner: border_clearance must be > 0 m";
   if (!(border_cost >= 0) || !std::isfinite(border_cost)) return "planner: border_cost must be >= 0";
+  if (!(step_over_slack >= 0) || step_over_slack > 0.1) return "planner: step_over_slack must be in [0, 0.1] m";
   if (!(heuristic_grid >= 1e-4) || heuristic_grid > 0.1) return "planner: heuristic_grid must be in [1e-4, 0.1] m";
   if (heuristic_max_cells < 16 || heuristic_max_cells > 100000)
     return "planner: heuristic_max_cells must be in [16, 100000]";

@@ -33,14 +33,13 @@ struct PlannerOptions {
   // of 1 proves the optimum; a deadline returns the best sequence of the passes completed so far.
   std::vector<double> heuristic_weights = {1.5, 1.0};
   // Goal search, passes with a weight above 1: ordered by g + w * guide instead of g + w * h when on.
-  // The guide is the cost of walking the centre's path to the target around the obstacles to go around
-  // (GuideField) at the nominal step, plus guide_turn_cost per radian the heading is off that path. It
-  // is no bound: pruning stays admissible and a pass of weight 1 still proves the optimum; a plan cut by
-  // the node budget or the deadline comes from these passes. Under a budget h alone ranks walking
-  // straight at a box and turning away from it early alike, and johnnie, which cannot step back, is
-  // trapped by the first. Off by default: over the generated scenes it frees many such robots but sends
-  // more of them onto staircases that perception maps wrong (docs/planning.md, "Guided passes").
-  bool guided_passes = false;
+  // The guide is the bound's cost per metre (2 rho) along the centre's path to the target around the
+  // obstacles too tall to swing over (GuideField), plus guide_turn_cost per radian the heading is off
+  // that path. It is no bound: pruning stays admissible and a pass of weight 1 still proves the optimum;
+  // a plan cut by the node budget or the deadline comes from these passes. Under a budget h alone ranks
+  // walking straight at a box and turning away from it early alike, and johnnie, which cannot step back,
+  // is trapped by the first (measured over the generated scenes: docs/planning.md, "Guided passes").
+  bool guided_passes = true;
   GuideFieldOptions guide;
   double guide_turn_cost = 1.2;   // per rad, in units of k (johnnie's turning steps cost about this more)
   double guide_turn_fade = 0.5;   // m, nearer the target than this (beyond its tolerance) the heading counts less
@@ -59,6 +58,12 @@ struct PlannerOptions {
   // few cm only: around an obstacle the robot takes the open side rather than squeeze along the edge.
   double border_clearance = 0.35;
   double border_cost = 1.0;              // 0: off
+  // m: the swings of the steps after the first meet each obstacle to step over grown by about this much
+  // (its sigma_pos raised by step_over_slack / k_sigma). The stance a plan leads to in front of a barrier
+  // is seen again before the step over it is taken; without slack that step had none, and the next view
+  // (5 mm nearer) or a foot landing 3 mm long left the robot before the barrier with no step allowed.
+  // The step taken is checked with the plain margins. 0: off.
+  double step_over_slack = 0.02;
   std::string Validate() const;
 };
 

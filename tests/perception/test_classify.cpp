@@ -266,3 +266,45 @@ TEST(Classify, AStaircaseSeenFromItsSideIsNoStaircase) {
     EXPECT_NEAR(nearest, x, 0.03);
   }
 }
+
+// A dark staircase (gray 51 on a floor of 200) seen from 1.2 m: its tread edges break into pieces of
+// 20 to 130 px under the noise. Each piece's own direction, extended to the vertical through the base's
+// middle, scattered the pieces of one edge over several profile corners, and the top riser (10.8 cm)
+// was lost: two steps, 11 cm high, and a robot swung into the third. The direction toward the side's
+// vanishing point keeps each edge's pieces together.
+TEST(Classify, ADarkStaircaseWhoseEdgesBreakKeepsAllItsSteps) {
+  auto g = EmptyArea();
+  const std::vector<guidance::StairStep> steps{{0.314, 0.0505}, {0.305, 0.0604}, {0.848, 0.1079}};
+  Add(g, Stairs(1.232, 0.305, -1.85, 1.38, steps, 51));
+  for (const std::uint64_t seed : {3, 4, 5}) {
+    const auto obs = gp::Perceive(Render(g, CameraPose(1.7, 45.75, 4.85, 0.07, 0.10), seed), Johnnie(), gp::PerceptionOptions{});
+    ASSERT_EQ(obs.obstacles.size(), 1u) << seed;
+    const auto& o = obs.obstacles[0];
+    EXPECT_EQ(o.cls, guidance::ObstacleClass::kStairs) << seed << " " << obs.models[0].note;
+    ASSERT_EQ(o.steps.size(), 3u) << seed << " " << obs.models[0].note;
+    for (size_t i = 0; i < 3; ++i) {
+      EXPECT_NEAR(o.steps[i].rise, steps[i].rise, 0.005) << seed << " " << i;
+      EXPECT_NEAR(o.steps[i].depth, steps[i].depth, 0.01) << seed << " " << i;
+    }
+  }
+}
+
+// A barrier 0.2 m ahead, seen from above (tilt 69 degrees): its near face is 3 px tall, and its top
+// edge's ray meets the face's plane at a height a pixel of blur moves by 2.7 cm. It was read 10.8 cm
+// high (true 8), over the step-over limit, and the map's barrier grew with it until johnnie stood
+// before it with no step allowed. Such a view now gives no height: the obstacle is flagged partly
+// seen, and whatever height it carries is within 2 cm.
+TEST(Classify, ABarrierSeenEdgeOnFromCloseAboveGivesNoWrongHeight) {
+  auto g = EmptyArea();
+  Add(g, Box(0.21, -0.09, -0.5, 0.04, 0.80, 0.08, 60));
+  int seen = 0;
+  for (std::uint64_t seed = 1; seed <= 6; ++seed) {
+    const auto obs = gp::Perceive(Render(g, CameraPose(1.7, 68.9, -0.7, 0.068, -0.098), seed), Johnnie(), gp::PerceptionOptions{});
+    for (const auto& o : obs.obstacles) {
+      ++seen;
+      if (o.fully_visible) EXPECT_NEAR(o.height, 0.08, 0.01) << seed;
+      else EXPECT_LT(o.height, 0.10) << seed;
+    }
+  }
+  EXPECT_GE(seen, 3);
+}

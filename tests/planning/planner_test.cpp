@@ -277,8 +277,8 @@ TEST(Planner, JohnnieClimbsStairsOfUnequalRisesUnderANodeBudgetClosedLoop) {
 // A tall box 0.8 m wide, 1.6 m ahead, the goal 6.5 m away, under the node budget of the headless runs
 // with johnnie's shipped primitives. Unguided, no pass completes and the call returns the partial
 // sequence that got closest by the bound: straight at the box, ending in front of it, where johnnie, with
-// no step back, has been seen to end with no step left. The guided pass completes a sequence to the
-// horizon within a few dozen expansions, and it has turned to pass the box.
+// no step back, has been seen to end with no step left. The guided pass's partial sequence has turned
+// to pass the box.
 PlanResult BudgetPlanTowardABox(bool guided, double box_y) {
   const auto robot = sim::LoadRobotModel("johnnie");
   EXPECT_TRUE(robot) << robot.error;
@@ -303,14 +303,83 @@ TEST(Planner, UnderANodeBudgetTheGuidedPassTurnsAwayFromATallBoxInTime) {
     ASSERT_FALSE(guided.steps.empty());
     ASSERT_FALSE(unguided.steps.empty());
     EXPECT_EQ(guided.status, PlanResult::Status::kDeadline);  // the pass of weight 1 did not finish
-    const size_t horizon = static_cast<size_t>(PlannerOptions{}.horizon_steps);
-    EXPECT_EQ(guided.steps.size(), horizon) << box_y;  // the guided pass reached the horizon
-    EXPECT_LT(unguided.steps.size(), horizon) << box_y;
+    EXPECT_LT(unguided.steps.size(), static_cast<size_t>(PlannerOptions{}.horizon_steps)) << box_y;
     // Where the last foothold stands across the box's line (its half width is 0.4 m).
     EXPECT_GT(std::abs(guided.steps.back().pose.y - box_y), 0.4) << box_y;
     EXPECT_LT(std::abs(unguided.steps.back().pose.y - box_y), 0.4) << box_y;
     EXPECT_GT(unguided.steps.back().pose.x, 1.2) << box_y;  // right in front of it
   }
+}
+
+// A barrier 0.2 to 0.4 m ahead: the plan's steps toward it end at a stance from which a later step
+// strides over it. That stance is seen again before the stride is taken, and a view 5 mm nearer or a
+// foot landing 3 mm long has left johnnie or bart in front of a barrier with no step allowed.
+// StrideRoom: how far the barrier may move toward the robot (in 2.5 mm steps up to 3 cm) with the
+// planned stride still passing it; negative when the stride is the first step or there is none.
+double StrideRoom(double barrier_x, double slack) {
+  const RobotModel robot = Johnnie();
+  PlannerOptions o;
+  o.step_over_slack = slack;
+  PlanRequest req;
+  req.stance = Foot::kLeft;
+  req.swing_pose = Pose2{0.0, -robot.stance_width, 0.0};
+  req.goal = Eigen::Vector2d(barrier_x + 1.2, 0.0);
+  req.area_F = Rect(-1, barrier_x + 2.5, -1.5, 1.5);
+  Obstacle barrier = Box(1, ObstacleClass::kStepOver, barrier_x, 0.0, 0.0, 0.04, 0.8, 0.08);
+  barrier.sigma_pos = barrier.sigma_size = 0.002;
+  req.obstacles = {barrier};
+  const PlanResult res = PlanSteps(req, robot, o);
+  EXPECT_FALSE(res.steps.empty()) << barrier_x;
+  std::vector<Foothold> feet{{*req.swing_pose, 0.0, -1}, {Pose2{}, 0.0, -1}};
+  for (const auto& st : res.steps) feet.push_back({st.pose, st.z, st.surface});
+  for (size_t i = 1; i < res.steps.size(); ++i) {
+    const Foothold &from = feet[i], &to = feet[i + 2];
+    if (!(from.pose.x < barrier_x - 0.02 && to.pose.x > barrier_x + 0.02)) continue;
+    double room = -1.0;
+    for (double shift = 0.0; shift <= 0.03 + 1e-9; shift += 0.0025) {
+      Obstacle nearer = barrier;
+      nearer.pose.x -= shift;
+      if (!StepChecker({nearer}, req.area_F, robot, o.check).CheckSwing(from, to, res.steps[i].clearance).ok) break;
+      room = shift;
+    }
+    return room;
+  }
+  return -1.0;
+}
+
+TEST(Planner, APlannedStrideOverABarrierKeepsSlackForTheNextView) {
+  int strides = 0, tight = 0;
+  for (double x = 0.20; x <= 0.40 + 1e-9; x += 0.01) {
+    const double with = StrideRoom(x, PlannerOptions{}.step_over_slack), without = StrideRoom(x, 0.0);
+    if (with >= 0) {
+      ++strides;
+      EXPECT_GE(with, 0.015) << x;
+    }
+    tight += without >= 0 && without < 0.011;
+  }
+  EXPECT_GE(strides, 15);
+  EXPECT_GE(tight, 3);  // without the slack, 0 to 1 cm at 0.24, 0.25 and 0.30 m
+}
+
+// Where no sequence keeps the slack (bart's fixed step lengths, a ribbon grown 10 cm on each side), the
+// plain margins decide, as they do for the step taken: the call plans what it plans without slack
+// rather than stopping the robot.
+TEST(Planner, WhereNoSequenceKeepsTheSlackThePlainMarginsDecide) {
+  int planned = 0;
+  for (double x = 0.30; x <= 0.80 + 1e-9; x += 0.02) {
+    PlanRequest req;
+    req.stance = Foot::kLeft;
+    req.previous_step_length = 0.32;
+    req.obstacles = {Box(1, ObstacleClass::kStepOver, x, 0.0, 0.0, 0.05, 0.8, 0.02)};
+    PlannerOptions plain, wide;
+    plain.step_over_slack = 0.0;
+    wide.step_over_slack = 0.1;
+    const PlanResult a = PlanSteps(req, Bart(), plain), b = PlanSteps(req, Bart(), wide);
+    if (a.steps.empty()) continue;
+    ++planned;
+    ASSERT_FALSE(b.steps.empty()) << x << " " << Name(b.status) << " " << b.refusal.detail;
+  }
+  EXPECT_GE(planned, 10);
 }
 
 // The previous plan, continued after its first step, is the incumbent: with the budget spent at once

@@ -34,19 +34,22 @@ PlanRequest JohnnieBox() {
   return r;
 }
 
+// Arg 1: the default options; 0: without step_over_slack (no second checker for the later swings).
 void BM_BartPlanBeforeBarrier(benchmark::State& state) {
   const RobotModel bart = Bart();
   const PlanRequest req = BartBarrier();
+  PlannerOptions o;
+  if (state.range(0) == 0) o.step_over_slack = 0.0;
   PlanResult r;
   for (auto _ : state) {
-    r = PlanSteps(req, bart, {});
+    r = PlanSteps(req, bart, o);
     benchmark::DoNotOptimize(r);
   }
   state.counters["nodes"] = static_cast<double>(r.nodes_expanded);
   state.counters["checks"] = static_cast<double>(r.edges_checked);
   state.counters["found"] = r.status == PlanResult::Status::kFound;
 }
-BENCHMARK(BM_BartPlanBeforeBarrier)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_BartPlanBeforeBarrier)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond);
 
 // Blocked by a 0.3 m high box 1 m ahead: the whole reachable state graph is explored to prove it (and the
 // closed loop repeats this every step until the box is gone).
