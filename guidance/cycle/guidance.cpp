@@ -413,7 +413,7 @@ void Guidance::OnStepDone(const Odometry& odometry) {
   previous_length_ = planned_length_;
   stance_ = Other(stance_);
   const auto feet = Feet();
-  map_.RemovePartialUnder({feet[0], feet[1]});
+  map_.TrimPartialUnder({feet[0], feet[1]});
 }
 
 void Guidance::FillSnapshot(Snapshot& s) const {

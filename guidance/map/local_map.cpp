@@ -202,6 +202,7 @@ std::string MapOptions::Validate() const {
     return "map: stairs_explained_height must be >= 0 m";
   if (!(max_fit >= 0) || !std::isfinite(max_fit)) return "map: max_fit must be >= 0 m";
   if (!(stand_z_tolerance >= 0) || !std::isfinite(stand_z_tolerance)) return "map: stand_z_tolerance must be >= 0 m";
+  if (!(min_trimmed_extent >= 0) || !std::isfinite(min_trimmed_extent)) return "map: min_trimmed_extent must be >= 0 m";
   for (double v : {odometry_sigma_per_m, odometry_sigma_yaw_per_rad, odometry_sigma_yaw_per_m})
     if (!(v >= 0) || !std::isfinite(v)) return "map: odometry sigmas must be finite and >= 0";
   for (double v : {min_sigma_pos, min_sigma_size, min_sigma_yaw})
@@ -477,16 +478,46 @@ MapUpdateStats LocalMap::Update(const MapObservation& obs) {
   return stats;
 }
 
-std::vector<int> LocalMap::RemovePartialUnder(const std::vector<Polygon2>& soles) {
+std::vector<int> LocalMap::TrimPartialUnder(const std::vector<Polygon2>& soles) {
   std::vector<int> removed;
   std::vector<Obstacle> kept;
   std::vector<TrackState> kept_state;
   for (size_t i = 0; i < obstacles_.size(); ++i) {
-    const Obstacle& t = obstacles_[i];
-    bool under = false;
-    if (t.cls == ObstacleClass::kGoAround && !t.fully_visible)
-      for (const auto& sole : soles) under = under || ConvexDistance(Footprint(t), sole) == 0.0;
-    if (under) {
+    Obstacle t = obstacles_[i];
+    bool gone = false;
+    if (t.cls == ObstacleClass::kGoAround && !t.fully_visible) {
+      for (const auto& sole : soles) {
+        if (ConvexDistance(Footprint(t), sole) > 0.0) continue;
+        // The track in its own axes is [u0, u1] x [v0, v1]; the sole spans [su0, su1] x [sv0, sv1]
+        // there. Of the four slabs beyond one of the sole's sides, the largest is kept.
+        const Eigen::Vector2d u(std::cos(t.pose.yaw), std::sin(t.pose.yaw)), v(-u.y(), u.x());
+        double su0 = 1e300, su1 = -1e300, sv0 = 1e300, sv1 = -1e300;
+        for (const auto& c : sole) {
+          const Eigen::Vector2d d = c - t.pose.p();
+          su0 = std::min(su0, d.dot(u)), su1 = std::max(su1, d.dot(u));
+          sv0 = std::min(sv0, d.dot(v)), sv1 = std::max(sv1, d.dot(v));
+        }
+        const double u0 = -0.5 * t.length, u1 = 0.5 * t.length, v0 = -0.5 * t.width, v1 = 0.5 * t.width;
+        struct Slab {
+          double u0, u1, v0, v1;
+        };
+        const Slab slabs[] = {{std::max(u0, su1), u1, v0, v1}, {u0, std::min(u1, su0), v0, v1},
+                              {u0, u1, std::max(v0, sv1), v1}, {u0, u1, v0, std::min(v1, sv0)}};
+        const Slab* best = nullptr;
+        for (const auto& b : slabs)
+          if (b.u1 - b.u0 >= options_.min_trimmed_extent && b.v1 - b.v0 >= options_.min_trimmed_extent &&
+              (!best || (b.u1 - b.u0) * (b.v1 - b.v0) > (best->u1 - best->u0) * (best->v1 - best->v0)))
+            best = &b;
+        if (!best) {
+          gone = true;
+          break;
+        }
+        const Eigen::Vector2d centre = t.pose.p() + 0.5 * (best->u0 + best->u1) * u + 0.5 * (best->v0 + best->v1) * v;
+        t.pose.x = centre.x(), t.pose.y = centre.y();
+        t.length = best->u1 - best->u0, t.width = best->v1 - best->v0;
+      }
+    }
+    if (gone) {
       removed.push_back(t.id);
       continue;
     }

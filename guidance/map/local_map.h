@@ -53,6 +53,8 @@ struct MapOptions {
   // height is within stand_z_tolerance of the tread's.
   double max_fit = 0.03;            // m
   double stand_z_tolerance = 0.02;  // m
+  // TrimPartialUnder: a partly seen piece cut back by a sole to less than this across goes.
+  double min_trimmed_extent = 0.02;  // m
   // Uncertainty growth per step by odometry noise (seed 000 section 2, dead reckoning).
   double odometry_sigma_per_m = 0.01;        // m of position sigma per m travelled
   double odometry_sigma_yaw_per_rad = 0.02;  // rad of yaw sigma per rad turned
@@ -100,9 +102,11 @@ class LocalMap {
   // grows by the odometry noise of the step.
   void MoveToNextFoot(const Odometry& odometry);
 
-  // Removes the partly seen go-around tracks that overlap a sole (S_F): a foot stands there, so what
-  // was taken for an obstacle's piece is floor. Fully seen and other tracks stay. Returns their ids.
-  std::vector<int> RemovePartialUnder(const std::vector<Polygon2>& soles);
+  // Cuts the partly seen go-around tracks that overlap a sole (S_F) back to the largest part beyond the
+  // sole: a foot stands there, so that part is floor, but the rest of the piece may be a real obstacle
+  // whose near side the view got wrong. A track left thinner than min_trimmed_extent goes. Fully seen
+  // and other tracks stay. Returns the ids removed.
+  std::vector<int> TrimPartialUnder(const std::vector<Polygon2>& soles);
 
   // A sole standing on a staircase's tread k (its height within stand_z_tolerance of the tread's) lies
   // between risers k and k+1, a sole on the floor in front of the first: the feet are where they are,

@@ -188,12 +188,14 @@ TEST(LocalMap, RepeatedViewsOfOnePieceDoNotGrowIt) {
   EXPECT_NEAR(t.pose.x, 2.0, 0.03);
 }
 
-// A foot set down where a partly seen piece was mapped proves it floor: the piece goes, a fully seen
-// box and a barrier under the same foot stay (the map disagreeing with the feet there is a real error).
-TEST(LocalMap, APartlySeenPieceUnderAFootIsRemoved) {
+// A foot set down where a partly seen piece was mapped proves that part floor, not the rest: the piece
+// is cut back to beyond the sole (a box first seen cut by the image's lower edge, its near side read
+// under the feet, stays in the map), and goes only when nothing of it is left. A fully seen box and a
+// barrier under the same foot stay whole (the map disagreeing with the feet there is a real error).
+TEST(LocalMap, APartlySeenPieceUnderAFootIsCutBackToBeyondIt) {
   LocalMap map;
   MapObservation a;
-  Obstacle piece = Obs(1.0, 0.0, 0.0, 0.01);
+  Obstacle piece = Obs(1.0, 0.0, 0.0, 0.01);  // x 0.8 to 1.2, y -0.25 to 0.25
   piece.fully_visible = false;
   Obstacle box = Obs(1.0, 1.0, 0.0, 0.01);
   Obstacle barrier = Obs(1.0, -1.0, 0.0, 0.01, ObstacleClass::kStepOver);
@@ -203,14 +205,28 @@ TEST(LocalMap, APartlySeenPieceUnderAFootIsRemoved) {
   ASSERT_EQ(map.obstacles().size(), 3u);
   const std::vector<Polygon2> soles = {Rect(0.75, 0.97, 0.9, 1.02), Rect(0.75, 0.97, -0.06, 0.06),
                                        Rect(0.75, 0.97, -1.02, -0.9)};
-  const std::vector<int> removed = map.RemovePartialUnder(soles);
+  EXPECT_TRUE(map.TrimPartialUnder(soles).empty());
+  ASSERT_EQ(map.obstacles().size(), 3u);
+  // The largest part beyond the sole: x 0.97 to 1.2 at full width (the slabs beside it are smaller).
+  const Obstacle& cut = map.obstacles()[0];
+  EXPECT_NEAR(cut.pose.x, 1.085, 1e-9);
+  EXPECT_NEAR(cut.pose.y, 0.0, 1e-9);
+  EXPECT_NEAR(cut.length, 0.23, 1e-9);
+  EXPECT_NEAR(cut.width, 0.5, 1e-9);
+  EXPECT_FALSE(cut.fully_visible);
+  for (int k : {1, 2}) {
+    EXPECT_NEAR(map.obstacles()[k].pose.x, 1.0, 1e-12);
+    EXPECT_NEAR(map.obstacles()[k].length, 0.4, 1e-12);
+  }
+  // Away from every sole nothing changes; a sole over all of the piece removes it.
+  EXPECT_TRUE(map.TrimPartialUnder({Rect(3.0, 3.2, 0.0, 0.1)}).empty());
+  EXPECT_NEAR(map.obstacles()[0].length, 0.23, 1e-12);
+  const std::vector<int> removed = map.TrimPartialUnder({Rect(0.9, 1.3, -0.3, 0.3)});
   ASSERT_EQ(removed.size(), 1u);
   EXPECT_EQ(removed[0], 0);
   ASSERT_EQ(map.obstacles().size(), 2u);
   EXPECT_EQ(map.obstacles()[0].id, 1);
   EXPECT_EQ(map.obstacles()[1].id, 2);
-  // Away from every sole nothing goes.
-  EXPECT_TRUE(map.RemovePartialUnder({Rect(3.0, 3.2, 0.0, 0.1)}).empty());
 }
 
 // A box confirmed by several full views keeps its size and place when one odd view (its outline taken
