@@ -15,7 +15,6 @@ std::string GuidanceOptions::Validate() const {
   if (budget_nodes < 0) return "budget_nodes: must be >= 0";
   if (max_untrusted_steps < 1) return "max_untrusted_steps: must be >= 1";
   if (!(arrival_fraction > 0 && arrival_fraction <= 1)) return "arrival_fraction: must be in (0, 1]";
-  if (!(unmeasured_sigma > 0)) return "unmeasured_sigma: must be > 0";
   if (!(boundary_gain >= 0 && boundary_gain <= 1)) return "boundary_gain: must be in [0, 1]";
   if (!(boundary_max_offset >= 0 && boundary_max_yaw >= 0)) return "boundary_max_*: must be >= 0";
   if (!(boundary_gate >= 0 && boundary_gate_per_m >= 0 && boundary_gate_max >= 0))
@@ -104,9 +103,11 @@ MapObservation Guidance::Plausible(const std::vector<Obstacle>& observed) const 
     const Obstacle* track = nullptr;
     for (const auto& t : map_.obstacles())
       if (ConvexDistance(base, RectangleCorners(t.pose.p(), t.pose.yaw, t.length, t.width)) < 0.1) track = &t;
-    const bool vague = o.sigma_size >= options_.unmeasured_sigma;
+    const bool vague = o.sigma_size >= options_.map.unmeasured_sigma;
     const bool useful = !vague && (o.fully_visible || (track && track->cls == ObstacleClass::kStairs));
-    if (!on_feet && (!track || useful)) {
+    if (!on_feet && track && MeasuresGuess(o, *track, options_.map)) {
+      m.refinements.push_back({track->id, o});
+    } else if (!on_feet && (!track || useful)) {
       m.obstacles.push_back(o);
     } else if (track && std::find(m.confirmed_ids.begin(), m.confirmed_ids.end(), track->id) == m.confirmed_ids.end()) {
       m.confirmed_ids.push_back(track->id);
@@ -162,7 +163,7 @@ std::vector<Obstacle> Guidance::UnexplainedBoundary(const Observation& obs) cons
     o.pose = {centre.x(), centre.y(), std::atan2(away.y(), away.x())};
     o.length = options_.unexplained_depth, o.width = len, o.height = options_.unexplained_height;
     o.sigma_pos = o.sigma_yaw = 0.02;
-    o.sigma_size = options_.unmeasured_sigma;
+    o.sigma_size = options_.map.unmeasured_sigma;
     o.fully_visible = false;
     const Polygon2 base = RectangleCorners(o.pose.p(), o.pose.yaw, o.length, o.width);
     if (ConvexDistance(base, feet[0]) == 0.0 || ConvexDistance(base, feet[1]) == 0.0) continue;  // stepped over

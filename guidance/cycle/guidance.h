@@ -55,7 +55,6 @@ struct GuidanceOptions {
   // the target again. Standing steps do not count.
   int max_steps_without_progress = 30;
   double progress_min = 0.05;
-  double unmeasured_sigma = 0.25;   // m, an observation's sigma_size from which its size counts as not measured
   double arrival_fraction = 0.5;    // aim within this share of the goal tolerance: dead reckoning drifts
   std::string Validate() const;
 };

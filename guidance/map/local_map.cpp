@@ -193,6 +193,7 @@ std::string MapOptions::Validate() const {
   if (!(face_yaw_gate >= 0) || !std::isfinite(face_yaw_gate)) return "map: face_yaw_gate must be >= 0 rad";
   if (!(stairs_face_gate >= 0) || !std::isfinite(stairs_face_gate)) return "map: stairs_face_gate must be >= 0 m";
   if (!(sharper_factor >= 1) || !std::isfinite(sharper_factor)) return "map: sharper_factor must be >= 1";
+  if (!(unmeasured_sigma > 0) || !std::isfinite(unmeasured_sigma)) return "map: unmeasured_sigma must be > 0 m";
   if (!(gate_sigmas >= 0) || !std::isfinite(gate_sigmas)) return "map: gate_sigmas must be >= 0";
   if (misses_to_remove < 1) return "map: misses_to_remove must be >= 1";
   if (settled_views < 1) return "map: settled_views must be >= 1";
@@ -221,6 +222,13 @@ void LocalMap::Clear() {
   boundary_F_.clear();
 }
 
+bool MeasuresGuess(const Obstacle& view, const Obstacle& track, const MapOptions& options) {
+  if (view.fully_visible || track.fully_visible || track.cls != ObstacleClass::kGoAround) return false;
+  if (view.sigma_size >= options.unmeasured_sigma || track.sigma_size < options.unmeasured_sigma) return false;
+  const Polygon2 tf = Footprint(track), vf = Footprint(view);
+  return std::all_of(vf.begin(), vf.end(), [&](const Eigen::Vector2d& c) { return NearPolygon(tf, c, options.view_margin); });
+}
+
 Obstacle TransformObstacle(const Obstacle& o_A, const Pose2& X_BA, double dz_BA) {
   Obstacle o_B = o_A;
   o_B.pose = X_BA.Compose(o_A.pose);
@@ -229,7 +237,11 @@ Obstacle TransformObstacle(const Obstacle& o_A, const Pose2& X_BA, double dz_BA)
 }
 
 MapUpdateStats LocalMap::Update(const MapObservation& obs) {
-  for (const auto& o : obs.obstacles) {
+  std::vector<const Obstacle*> views;
+  for (const auto& o : obs.obstacles) views.push_back(&o);
+  for (const auto& r : obs.refinements) views.push_back(&r.view);
+  for (const Obstacle* v : views) {
+    const Obstacle& o = *v;
     if (!FiniteObstacle(o)) throw std::invalid_argument("map: observation with a non-finite field");
     if (o.length < 0 || o.width < 0 || o.height < 0 || o.sigma_pos < 0 || o.sigma_size < 0 || o.sigma_yaw < 0)
       throw std::invalid_argument("map: observation with a negative size or sigma");
@@ -243,6 +255,18 @@ MapUpdateStats LocalMap::Update(const MapObservation& obs) {
   for (size_t i = 0; i < obstacles_.size(); ++i)
     if (std::find(obs.confirmed_ids.begin(), obs.confirmed_ids.end(), obstacles_[i].id) != obs.confirmed_ids.end())
       matched[i] = true, state_[i].misses = 0, ++stats.confirmed;
+  for (const auto& r : obs.refinements) {
+    for (size_t i = 0; i < obstacles_.size(); ++i) {
+      if (obstacles_[i].id != r.track_id || matched[i]) continue;
+      matched[i] = true, state_[i].misses = 0;
+      if (MeasuresGuess(r.view, obstacles_[i], options_)) {
+        ReplaceTrack(r.view, &obstacles_[i]);
+        ++stats.fused;
+      } else {
+        ++stats.confirmed;
+      }
+    }
+  }
   for (const Obstacle& o : obs.obstacles) {
     // Nearest compatible, still unmatched track inside the gate.
     int best = -1;

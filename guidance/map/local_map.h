@@ -36,6 +36,8 @@ struct MapOptions {
   // Beyond the gate, a box's (not a staircase's) partial view this many times sharper in position than
   // the track moves the track's near face onto the one it saw.
   double sharper_factor = 2.0;   // 1
+  // A view's sigma_size from which its size counts as not measured (no top seen, a side guessed).
+  double unmeasured_sigma = 0.25;  // m
   // Removal: a track whose footprint lies inside the visible region (shrunk by view_margin) but which
   // no observation confirmed for misses_to_remove successive updates is removed; with its base centre
   // inside the free region as well (seen obstacle-free floor) one miss is enough. More frames than one step's
@@ -76,6 +78,13 @@ struct MapObservation {
   // Tracks seen where they are but not measured (a view over them too poor to fuse): they count as
   // matched, so they are not taken for gone, and nothing of them changes.
   std::vector<int> confirmed_ids;
+  // Measured partial views of partly seen tracks whose size was a guess (MeasuresGuess): each replaces
+  // the track it names, when that still holds.
+  struct Refinement {
+    int track_id = -1;
+    Obstacle view;
+  };
+  std::vector<Refinement> refinements;
   // Places where something was seen but not understood (perception's rejected hypotheses): a track
   // touching one is not confirmed, but not missed either.
   std::vector<Polygon2> held_F;
@@ -145,6 +154,10 @@ class LocalMap {
   Polygon2 boundary_F_;
   int next_id_ = 0;
 };
+
+// A measured partial view lying within (view_margin) a partly seen track whose size was a guess
+// (sigma_size >= unmeasured_sigma): a sharper view of the same piece, which may replace the guess.
+bool MeasuresGuess(const Obstacle& view, const Obstacle& track, const MapOptions& options);
 
 // Maps an obstacle given in frame A into frame B, with X_BA the pose of A in B (exact inverse pairs).
 Obstacle TransformObstacle(const Obstacle& o_A, const Pose2& X_BA, double dz_BA);

@@ -229,6 +229,40 @@ TEST(LocalMap, APartlySeenPieceUnderAFootIsCutBackToBeyondIt) {
   EXPECT_EQ(map.obstacles()[1].id, 2);
 }
 
+// A box seen from above and cut by the image's lower edge, its top taken for floor farther off, reads as
+// a piece 1.26 m long with no measured size (the dashboard's dropped box at 1 m, a barrier behind it).
+// A measured piece lying within it replaces that guess; one reaching outside it only confirms it.
+TEST(LocalMap, AMeasuredPieceWithinAGuessReplacesIt) {
+  LocalMap map;
+  const Polygon2 visible = Rect(0.1, 3, -1.5, 1.5);
+  Obstacle guess = Piece(0.78, 1.26, 0.69, 1.6, 0.002);
+  guess.sigma_size = 0.5;
+  SeeOnce(map, guess, visible);
+  ASSERT_EQ(map.obstacles().size(), 1u);
+  const Obstacle outside = Piece(1.3, 0.43, 0.61, 0.45, 0.005);  // x 1.085 to 1.515: past the guess's end
+  EXPECT_FALSE(MeasuresGuess(outside, map.obstacles()[0], map.options()));
+  const Obstacle within = Piece(1.01, 0.43, 0.61, 0.45, 0.005);
+  ASSERT_TRUE(MeasuresGuess(within, map.obstacles()[0], map.options()));
+  MapObservation a;
+  a.visible_F = visible;
+  a.refinements = {{map.obstacles()[0].id, outside}};
+  map.Update(a);
+  ASSERT_EQ(map.obstacles().size(), 1u);
+  EXPECT_NEAR(map.obstacles()[0].length, 1.26, 1e-9);
+  a.refinements = {{map.obstacles()[0].id, within}};
+  map.Update(a);
+  ASSERT_EQ(map.obstacles().size(), 1u);
+  const Obstacle& t = map.obstacles()[0];
+  EXPECT_EQ(t.id, 0);
+  EXPECT_NEAR(t.pose.x, 1.01, 1e-9);
+  EXPECT_NEAR(t.length, 0.43, 1e-9);
+  EXPECT_NEAR(t.width, 0.61, 1e-9);
+  EXPECT_NEAR(t.height, 0.45, 1e-9);
+  EXPECT_FALSE(t.fully_visible);
+  // Measured now: a later guess over it is no refinement.
+  EXPECT_FALSE(MeasuresGuess(within, t, map.options()));
+}
+
 // A box confirmed by several full views keeps its size and place when one odd view (its outline taken
 // for a round object from an oblique angle) disagrees; a young track would take the larger footprint.
 TEST(LocalMap, ASettledTrackIsNotReplacedByOneOddView) {
