@@ -237,15 +237,13 @@ Obstacle TransformObstacle(const Obstacle& o_A, const Pose2& X_BA, double dz_BA)
 }
 
 MapUpdateStats LocalMap::Update(const MapObservation& obs) {
-  std::vector<const Obstacle*> views;
-  for (const auto& o : obs.obstacles) views.push_back(&o);
-  for (const auto& r : obs.refinements) views.push_back(&r.view);
-  for (const Obstacle* v : views) {
-    const Obstacle& o = *v;
+  const auto check = [](const Obstacle& o) {
     if (!FiniteObstacle(o)) throw std::invalid_argument("map: observation with a non-finite field");
     if (o.length < 0 || o.width < 0 || o.height < 0 || o.sigma_pos < 0 || o.sigma_size < 0 || o.sigma_yaw < 0)
       throw std::invalid_argument("map: observation with a negative size or sigma");
-  }
+  };
+  for (const auto& o : obs.obstacles) check(o);
+  for (const auto& r : obs.refinements) check(r.view);
   if (!FinitePolygon(obs.visible_F) || !FinitePolygon(obs.free_region_F) || !FinitePolygon(obs.boundary_F) ||
       !std::all_of(obs.held_F.begin(), obs.held_F.end(), FinitePolygon))
     throw std::invalid_argument("map: non-finite polygon vertex");

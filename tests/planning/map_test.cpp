@@ -811,10 +811,28 @@ TEST(LocalMap, BadInputThrowsWithAReason) {
   a.obstacles = {Obs(std::nan(""), 0, 0, 0.01)};
   EXPECT_THROW(map.Update(a), std::invalid_argument);
   EXPECT_THROW(map.MoveToNextFoot({{0, std::nan(""), 0}, 0}), std::invalid_argument);
+  // A refinement's view is checked like any other, before anything is applied.
+  Obstacle guess = Piece(0.78, 1.26, 0.69, 1.6, 0.002);
+  guess.sigma_size = 0.5;
+  a.obstacles = {guess};
+  map.Update(a);
+  ASSERT_EQ(map.obstacles().size(), 1u);
+  MapObservation r;
+  r.refinements = {{map.obstacles()[0].id, Piece(1.01, 0.43, std::nan(""), 0.45, 0.005)}};
+  EXPECT_THROW(map.Update(r), std::invalid_argument);
+  EXPECT_NEAR(map.obstacles()[0].length, 1.26, 1e-12);
   MapOptions bad;
   bad.misses_to_remove = 0;
   EXPECT_NE(bad.Validate().find("misses_to_remove"), std::string::npos);
   EXPECT_THROW(LocalMap{bad}, std::invalid_argument);
+  for (double v : {-0.01, std::nan("")}) {
+    MapOptions o;
+    o.min_trimmed_extent = v;
+    EXPECT_NE(o.Validate().find("min_trimmed_extent"), std::string::npos) << v;
+    o = MapOptions{};
+    o.unmeasured_sigma = v;
+    EXPECT_NE(o.Validate().find("unmeasured_sigma"), std::string::npos) << v;
+  }
 }
 
 }  // namespace
