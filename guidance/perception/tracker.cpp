@@ -29,14 +29,17 @@ void Tracker::Start(int step, const std::vector<Obstacle>& obstacles) {
   step_ = step;
   frames_ = 0;
   tracks_.clear();
-  for (const auto& ob : obstacles) {
-    Track t;
-    t.current = ob;
-    t.poses.push_back({ob.pose.x, ob.pose.y, ob.pose.yaw});
-    t.length = ob.length, t.width = ob.width, t.height = ob.height, t.steps = ob.steps;
-    t.votes[ob.cls] = 1;
-    tracks_.push_back(std::move(t));
-  }
+  for (const auto& ob : obstacles) tracks_.push_back(NewTrack(ob));
+}
+
+Tracker::Track Tracker::NewTrack(const Obstacle& ob) {
+  Track t;
+  t.current = ob;
+  t.poses.push_back({ob.pose.x, ob.pose.y, ob.pose.yaw});
+  t.length = ob.length, t.width = ob.width, t.height = ob.height, t.steps = ob.steps;
+  t.votes[ob.cls] = 1;
+  if (ob.fully_visible) t.full_votes[ob.cls] = 1, t.size_n = 1;
+  return t;
 }
 
 namespace {
@@ -67,6 +70,7 @@ TrackUpdate Tracker::Update(const Frame& frame) {
       Eigen::Vector2d n;   // outward normal (floor)
       double dist;         // measured - predicted offset along n
       double dyaw;
+      double weight;       // of dyaw: a line's direction error falls with its length in the image squared
     };
     std::vector<Meas> meas;
     for (size_t i = 0; i < 4; ++i) {
@@ -137,15 +141,17 @@ TrackUpdate Tracker::Update(const Frame& frame) {
       if (me.dot(e) < 0) me = -me;
       const double dyaw = std::atan2(e.x() * me.y() - e.y() * me.x(), e.dot(me));
       const double dist = n.dot(0.5 * (Ma + Mb)) - n.dot(0.5 * (A + B));
-      meas.push_back({n, dist, dyaw});
+      meas.push_back({n, dist, dyaw, (*b - *a).squaredNorm()});
     }
     if (meas.empty()) continue;
     ++up.tracks_measured;
     up.edges_measured += static_cast<int>(meas.size());
     // One pose per frame: yaw from the mean edge rotation, position moved along each edge's normal.
-    double dyaw = 0;
+    // A barrier's short sides, a few pixels long far off, would turn it by tens of degrees.
+    double dyaw = 0, wsum = 0;
     Eigen::Vector2d shift(0, 0);
-    for (const auto& me : meas) dyaw += me.dyaw / meas.size();
+    for (const auto& me : meas) dyaw += me.weight * me.dyaw, wsum += me.weight;
+    dyaw /= wsum;
     for (const auto& me : meas) shift += me.dist * me.n;
     if (meas.size() > 2) shift /= 0.5 * meas.size();
     tr.poses.push_back({ob.pose.x + shift.x(), ob.pose.y + shift.y(), ob.pose.yaw + dyaw});
@@ -176,7 +182,7 @@ void Tracker::Refresh(Track& t) const {
   o.pose.yaw = std::atan2(sy, sx);
   o.length = t.length, o.width = t.width, o.height = t.height, o.steps = t.steps;
   int best = 0;
-  for (const auto& [cls, v] : t.votes)
+  for (const auto& [cls, v] : t.full_votes.empty() ? t.votes : t.full_votes)
     if (v > best) best = v, o.cls = cls;
   if (n >= 3) {
     o.sigma_pos = std::max(o_.min_sigma_m, std::sqrt(var / (n - 1)) / std::sqrt(n));
@@ -195,22 +201,29 @@ void Tracker::AddObservation(const Observation& obs) {
       if (d < bd) bd = d, best = &t;
     }
     if (!best) {
-      Track t;
-      t.current = ob;
-      t.poses.push_back({ob.pose.x, ob.pose.y, ob.pose.yaw});
-      t.length = ob.length, t.width = ob.width, t.height = ob.height, t.steps = ob.steps;
-      t.votes[ob.cls] = 1;
-      tracks_.push_back(std::move(t));
+      tracks_.push_back(NewTrack(ob));
       continue;
     }
     Track& t = *best;
     ++t.votes[ob.cls];
-    if (!ob.fully_visible) continue;
+    if (!ob.fully_visible) {
+      Refresh(t);
+      continue;
+    }
+    ++t.full_votes[ob.cls];
     // Running means of the size; the box's axes may come swapped: match them first.
     const double dyaw = std::abs(WrapAngle(ob.pose.yaw - t.current.pose.yaw));
     const bool swapped = dyaw > 0.25 * kPi && dyaw < 0.75 * kPi;
     const double L = swapped ? ob.width : ob.length, Wd = swapped ? ob.length : ob.width;
-    const double k = 1.0 / (t.size_n + 1);
+    const double k = 1.0 / (t.size_n + 1);  // the first full view replaces a partial bound (size_n 0)
+    if (t.size_n == 0) {
+      // The poses so far place a cut outline's centre: measured against this view's size, they start anew.
+      t.steps = ob.steps;
+      t.poses.assign(1, {ob.pose.x, ob.pose.y, ob.pose.yaw});
+      t.edge_normals.clear();
+      t.current.sigma_pos = ob.sigma_pos;
+    }
+    t.current.fully_visible = true;
     t.length += k * (L - t.length);
     t.width += k * (Wd - t.width);
     t.height += k * (ob.height - t.height);

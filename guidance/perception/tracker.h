@@ -41,6 +41,8 @@ class Tracker {
   // Measures the tracked base edges in one frame of the same step.
   TrackUpdate Update(const Frame& frame);
   // A further scene analysis of the same step: sizes and classes are averaged, new obstacles added.
+  // Only fully seen views measure the size, and once one has been seen only they vote for the class:
+  // a cut outline is a lower bound and says go_around whatever the obstacle is.
   void AddObservation(const Observation& obs);
   // The averaged estimates (S_F of the current step).
   std::vector<Obstacle> Estimates() const;
@@ -52,11 +54,13 @@ class Tracker {
     Obstacle current;
     std::vector<Eigen::Vector3d> poses;  // measured (x, y, yaw) per frame, the analysis first
     std::vector<Eigen::Vector2d> edge_normals;  // normals of the edges measured, per pose
-    int size_n = 1;
+    int size_n = 0;  // fully seen views averaged into the size (0: the size is the first view's bound)
     double length = 0, width = 0, height = 0;
     std::vector<StairStep> steps;
-    std::map<ObstacleClass, int> votes;
+    std::map<ObstacleClass, int> votes;       // every view
+    std::map<ObstacleClass, int> full_votes;  // fully seen views
   };
+  static Track NewTrack(const Obstacle& ob);
   void Refresh(Track& t) const;
   TrackerOptions o_;
   int step_ = -1;

@@ -130,8 +130,10 @@ void PrintEndpointTable() {
 }
 
 // Random obstacles (boxes, barriers), each seen in 6 steady frames with a slightly wrong measured
-// pose (0.05 deg per axis, as the sim's steady phase), analysed and tracked.
-void PrintAccuracyTable(int trials) {
+// pose (0.05 deg per axis, as the sim's steady phase), analysed and tracked. With stereo false the
+// right image is dropped: the same frames analysed from the left image alone (seed 000), against the
+// stereo correction of seed 001 section 3.2.
+void PrintAccuracyTable(int trials, bool stereo) {
   std::mt19937 rng(42);
   std::uniform_real_distribution<double> U(0, 1);
   struct Band {
@@ -164,6 +166,7 @@ void PrintAccuracyTable(int trials) {
     for (int k = 0; k < 6; ++k) {
       const Eigen::Isometry3d measured = Perturb(X, guidance::DegToRad(0.05), rng);
       guidance::Frame f = Render(g, X, 7000 + 10 * t + k, 2.0, 0.7, &measured);
+      if (!stereo) f.right = cv::Mat();
       const gp::Observation obs = gp::Perceive(f, robot, gp::PerceptionOptions{});
       if (!started) {
         if (obs.obstacles.empty()) continue;
@@ -200,7 +203,8 @@ void PrintAccuracyTable(int trials) {
     std::sort(v.begin(), v.end());
     return v[static_cast<size_t>(0.95 * (v.size() - 1))];
   };
-  std::printf("\nAccuracy after tracking (%d random boxes/barriers, 6 steady frames each, pose noise 0.05 deg):\n", trials);
+  std::printf("\nAccuracy after tracking, %s (%d random boxes/barriers, 6 steady frames each, pose noise 0.05 deg):\n",
+              stereo ? "stereo" : "left image only", trials);
   std::printf("%-8s %5s %7s %16s %16s %10s\n", "band", "n", "missed", "dist err p95 m", "size err p95 m", "class ok");
   for (const auto& b : bands)
     std::printf("%-8s %5d %7d %16.4f %16.4f %9.1f%%\n", b.name, b.cls_n, b.missed, p95(b.dist_err), p95(b.size_err),
@@ -261,7 +265,8 @@ int main(int argc, char** argv) {
   PrintEndpointTable();
   int trials = 90;
   if (const char* e = std::getenv("WALKGUIDE_ACCURACY_TRIALS")) trials = std::atoi(e);
-  PrintAccuracyTable(trials);
+  PrintAccuracyTable(trials, true);
+  PrintAccuracyTable(trials, false);
   benchmark::RunSpecifiedBenchmarks();
   return 0;
 }

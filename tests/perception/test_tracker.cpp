@@ -66,3 +66,61 @@ TEST(Tracker, IgnoresFramesOutsideTheSteadyPhaseAndOtherSteps) {
   f.step = 2;
   EXPECT_EQ(tracker.Update(f).tracks_measured, 1);
 }
+
+// A cut outline is a lower bound and says go_around whatever the obstacle is: the first full view
+// replaces its size and the centre placed from it, and from then on only full views vote for the class.
+TEST(Tracker, AFullViewReplacesThePartlySeenFirstOneAndOutvotesCutOutlines) {
+  guidance::Obstacle cut;  // a barrier's outline, its top read as a front face: 1.2 cm deep, 7.9 cm high
+  cut.cls = guidance::ObstacleClass::kGoAround;
+  cut.fully_visible = false;
+  cut.pose = {1.786, 0.0, 0.0};
+  cut.length = 0.012, cut.width = 0.8, cut.height = 0.079;
+  cut.sigma_pos = cut.sigma_size = 0.002;
+  guidance::Obstacle full = cut;
+  full.cls = guidance::ObstacleClass::kStepOver;
+  full.fully_visible = true;
+  full.pose = {1.80, 0.0, 0.0};
+  full.length = 0.04, full.height = 0.08;
+  gp::Tracker tracker;
+  tracker.Start(4, {cut});
+  gp::Observation obs;
+  obs.step = 4;
+  obs.obstacles = {full};
+  tracker.AddObservation(obs);
+  obs.obstacles = {cut};
+  for (int k = 0; k < 3; ++k) tracker.AddObservation(obs);  // outvoting it 4 to 1
+  const auto est = tracker.Estimates();
+  ASSERT_EQ(est.size(), 1u);
+  EXPECT_EQ(est[0].cls, guidance::ObstacleClass::kStepOver);
+  EXPECT_TRUE(est[0].fully_visible);
+  EXPECT_DOUBLE_EQ(est[0].length, 0.04);
+  EXPECT_DOUBLE_EQ(est[0].height, 0.08);
+  EXPECT_NEAR(gp::BaseDistance(est[0]), 1.78, 1e-9);
+}
+
+// A barrier 3.7 m off, turned 17 degrees: its sides are a few pixels long, and their directions, taken
+// with the weight of its front edge, had turned the track by 9 degrees here (16 in the accuracy bench).
+TEST(Tracker, ShortEdgesDoNotTurnAFarBarrier) {
+  auto g = EmptyArea();
+  const auto truth = Box(3.72, 0.23, -17, 0.085, 0.9, 0.052, 108);
+  Add(g, truth);
+  std::mt19937 rng(5);
+  const auto X = CameraPose(1.7, 23.1);
+  gp::Tracker tracker;
+  for (int k = 0; k < 6; ++k) {
+    const Eigen::Isometry3d measured = Perturb(X, guidance::DegToRad(0.05), rng);
+    guidance::Frame f = Render(g, X, 9640 + k, 2.0, 0.7, &measured);
+    f.step = 1;
+    if (k == 0) {
+      const gp::Observation obs = gp::Perceive(f, Johnnie(), {});
+      ASSERT_EQ(obs.obstacles.size(), 1u);
+      tracker.Start(1, obs.obstacles);
+      continue;
+    }
+    EXPECT_EQ(tracker.Update(f).tracks_measured, 1);
+  }
+  const auto est = tracker.Estimates();
+  ASSERT_EQ(est.size(), 1u);
+  const double dyaw = guidance::WrapAngle(est[0].pose.yaw - truth.yaw);
+  EXPECT_LT(std::abs(std::remainder(dyaw, guidance::kPi)), guidance::DegToRad(2.0)) << guidance::RadToDeg(dyaw);
+}
