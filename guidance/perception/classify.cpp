@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <stdexcept>
 
 namespace guidance::perception {
@@ -28,6 +29,10 @@ std::string ClassifyOptions::Validate() const {
   if (!(unknown_sigma_m > 0)) return "unknown_sigma_m: must be > 0";
   if (!(min_footprint_m > 0 && max_footprint_m > min_footprint_m)) return "min_footprint_m, max_footprint_m: need 0 < min < max";
   if (!(min_object_side_m >= 0 && min_object_side_m < max_footprint_m)) return "min_object_side_m: must be in [0, max_footprint_m)";
+  if (!(faint_step_gray > 0) || !std::isfinite(faint_step_gray)) return "faint_step_gray: must be > 0";
+  if (!(faint_clear_px >= 0) || !std::isfinite(faint_clear_px)) return "faint_clear_px: must be >= 0";
+  if (!(faint_min_face_px > 0) || !std::isfinite(faint_min_face_px)) return "faint_min_face_px: must be > 0";
+  if (!(faint_max_obliquity_rad > 0 && faint_max_obliquity_rad < kPi / 2)) return "faint_max_obliquity_rad: must be in (0, pi/2)";
   if (!(pose_sigma_rad >= 0 && pixel_sigma >= 0)) return "pose_sigma_rad, pixel_sigma: must be >= 0";
   return {};
 }
@@ -70,10 +75,80 @@ std::optional<Eigen::Vector3d> OnVertical(const View& v, const Eigen::Vector2d& 
   return Eigen::Vector3d(q.x(), q.y(), q.z() + zl);
 }
 
+// Seed 000, 3.C (E_i: the object's other edges inside G_i), for an edge the detector missed: the gray
+// levels of the face plane above the base (off along nrm, extent lo..hi along d) at heights 0..z_top,
+// averaged along the edge, and the height of their one clear step, if any. The outline's top was read
+// on the face plane at z_top; camera above, it is the top face's far edge, and the step is the near one.
+std::optional<double> FaintRiserTop(const View& view, const cv::Mat& gray, const Profile& P, double z_top,
+                                    const ClassifyOptions& o) {
+  if (gray.empty() || gray.type() != CV_8UC1 || !(z_top > 2 * o.min_rise_m)) return std::nullopt;
+  const double mid = 0.5 * (P.lo + P.hi);
+  const Eigen::Vector2d c = mid * P.d + P.off * P.nrm;
+  // A face seen nearly edge-on (a box's side along the line of sight) is a sliver in the image, its
+  // samples spilling onto the neighbouring faces: a step there is no edge of it.
+  const Eigen::Vector2d to_face = (c - view.c_F.head<2>()).normalized();
+  if (std::abs(to_face.dot(P.nrm)) < std::cos(o.faint_max_obliquity_rad)) return std::nullopt;
+  const auto a = view.ProjectF({c.x(), c.y(), 0.0}), b = view.ProjectF({c.x(), c.y(), z_top});
+  if (!a || !b) return std::nullopt;
+  const double span_px = (*b - *a).norm();
+  const int m = std::clamp(static_cast<int>(std::ceil(4.0 * span_px)), 8, 400);  // heights, 1/4 px apart
+  constexpr int kAlong = 32;
+  std::vector<double> g(m + 1, 0.0);
+  std::vector<int> n(m + 1, 0);
+  for (int i = 0; i < kAlong; ++i) {
+    const double s = P.lo + (P.hi - P.lo) * (0.15 + 0.7 * (i + 0.5) / kAlong);  // corners are rounded
+    const Eigen::Vector2d q = s * P.d + P.off * P.nrm;
+    for (int j = 0; j <= m; ++j) {
+      const auto px = view.ProjectF({q.x(), q.y(), z_top * j / m});
+      if (!px || px->x() < 0 || px->y() < 0 || px->x() > gray.cols - 2 || px->y() > gray.rows - 2) continue;
+      const int x0 = static_cast<int>(px->x()), y0 = static_cast<int>(px->y());
+      const double fx = px->x() - x0, fy = px->y() - y0;
+      const uchar* r0 = gray.ptr<uchar>(y0);
+      const uchar* r1 = gray.ptr<uchar>(y0 + 1);
+      g[j] += (1 - fy) * ((1 - fx) * r0[x0] + fx * r0[x0 + 1]) + fy * ((1 - fx) * r1[x0] + fx * r1[x0 + 1]);
+      ++n[j];
+    }
+  }
+  for (int j = 0; j <= m; ++j) {
+    if (n[j] < kAlong / 2) return std::nullopt;  // most of the face out of the image
+    g[j] /= n[j];
+  }
+  // The step: the largest change across a 2 px window, faint_clear_px clear of the outline's blurred
+  // edges, with a flat face on each side of it (one face each, not a shading gradient, nor the blur of
+  // a neighbour's edge reaching in): no gray there strays from its face's mean by a third of the step.
+  const double per_px = m / span_px;
+  const int w = std::max(1, static_cast<int>(std::lround(per_px)));
+  const int clear = static_cast<int>(std::ceil(o.faint_clear_px * per_px));
+  auto mean = [&](int j0, int j1) {
+    double acc = 0;
+    for (int j = j0; j <= j1; ++j) acc += g[j];
+    return acc / (j1 - j0 + 1);
+  };
+  int best = -1;
+  double best_step = 0;
+  for (int j = clear + 3 * w; j <= m - clear - 3 * w; ++j) {
+    const double step = g[j + w] - g[j - w];
+    if (std::abs(step) > std::abs(best_step)) best_step = step, best = j;
+  }
+  if (best < 0 || std::abs(best_step) < o.faint_step_gray) return std::nullopt;
+  const int b1 = best - 2 * w, a0 = best + 2 * w;
+  const int face = static_cast<int>(std::ceil(o.faint_min_face_px * per_px));
+  if (b1 - clear < face || m - clear - a0 < face) return std::nullopt;  // a face too thin to tell from a blur
+  const double below = mean(clear, b1), above = mean(a0, m - clear), contrast = std::abs(above - below);
+  if (contrast < o.faint_step_gray) return std::nullopt;
+  for (int j = clear; j <= m - clear; ++j)
+    if ((j <= b1 && std::abs(g[j] - below) > contrast / 3) || (j >= a0 && std::abs(g[j] - above) > contrast / 3))
+      return std::nullopt;
+  const double h = z_top * best / m;
+  if (h < o.min_rise_m || h > z_top - o.min_rise_m) return std::nullopt;
+  return h;
+}
+
 // base_z > 0: the base pieces lie on the plane at that height, the top of a riser whose foot is below
 // the image (SceneObject::base_hidden); the profile starts with that riser.
+// gray (may be empty): the image, for a riser's top edge the detector missed (FaintRiserTop).
 Profile BuildProfile(const View& view, const Segments& S, const std::vector<FloorSeg>& base, const std::vector<int>& edges,
-                     const ClassifyOptions& o, const std::vector<char>& vertical, double base_z) {
+                     const ClassifyOptions& o, const std::vector<char>& vertical, double base_z, const cv::Mat& gray) {
   Profile P;
   // Direction from the longest piece, extent from all pieces.
   const FloorSeg* longest = &base.front();
@@ -204,6 +279,33 @@ Profile BuildProfile(const View& view, const Segments& S, const std::vector<Floo
     }
   }
   P.complete = P.edges >= 2 && P.edges % 2 == 0 && !P.interrupted;
+  if (P.edges == 1 && !hidden && !P.interrupted) {
+    // One edge above the base: the outline's top, read as a riser's top. Its near edge found faint
+    // in the image, the outline's top is the tread's far edge at that height.
+    if (const auto h = FaintRiserTop(view, gray, P, z, o)) {
+      double acc = 0, wsum = 0;
+      std::vector<EdgeUse> tread;
+      for (auto& u : P.uses) {
+        if (u.kind != EdgeUse::Kind::kHorizontal) continue;
+        const Segment& s = S[u.segment];
+        const auto A = view.OnFloor(s.a, *h), B = view.OnFloor(s.b, *h);
+        if (!A || !B) return P;
+        acc += (0.5 * n3.dot(*A + *B) - P.off) * s.Length();
+        wsum += s.Length();
+        tread.push_back({u.segment, *A, *B, EdgeUse::Kind::kHorizontal});
+      }
+      const double depth = wsum > 0 ? acc / wsum : 0.0;
+      if (depth >= o.min_depth_m && depth <= o.max_length_m) {
+        std::erase_if(P.uses, [](const EdgeUse& u) { return u.kind == EdgeUse::Kind::kHorizontal; });
+        P.uses.insert(P.uses.end(), tread.begin(), tread.end());
+        P.z.back() = *h;
+        P.t.push_back(depth);
+        P.edges = 2;
+        P.complete = true;
+      }
+    }
+    return P;
+  }
   // Profile corners: replace each riser's t by the tread start, and append the end.
   if (P.complete) P.t.push_back(t);
   return P;
@@ -274,7 +376,7 @@ std::vector<std::array<Eigen::Vector3d, 2>> Wireframe(const Obstacle& o, bool re
 
 std::vector<ObjectModel> ClassifyObjects(const SceneAnalysis& scene, const CameraIntrinsics& K,
                                          const Eigen::Isometry3d& X_FC, const RobotModel& robot,
-                                         const ClassifyOptions& o) {
+                                         const ClassifyOptions& o, const cv::Mat& gray) {
   if (const std::string e = o.Validate(); !e.empty()) throw std::invalid_argument("ClassifyOptions." + e);
   const View view(K, X_FC);
   const Segments& S = scene.segments;
@@ -465,8 +567,8 @@ std::vector<ObjectModel> ClassifyObjects(const SceneAnalysis& scene, const Camer
       model.rectangular = true;
       if (g1.empty()) continue;
       std::optional<Profile> P1, P2;
-      if (!g1.empty()) P1 = BuildProfile(view, S, g1, edges, o, vertical, base_z);
-      if (!g2.empty()) P2 = BuildProfile(view, S, g2, edges, o, vertical, base_z);
+      if (!g1.empty()) P1 = BuildProfile(view, S, g1, edges, o, vertical, base_z, gray);
+      if (!g2.empty()) P2 = BuildProfile(view, S, g2, edges, o, vertical, base_z, gray);
       // The primary side: more steps, then the longer base.
       Profile* P = &*P1;
       Profile* Q = P2 ? &*P2 : nullptr;

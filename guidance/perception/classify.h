@@ -7,6 +7,8 @@
 #include "guidance/core/types.h"
 #include "guidance/perception/scene.h"
 
+#include <opencv2/core.hpp>
+
 #include <array>
 #include <string>
 #include <vector>
@@ -51,6 +53,16 @@ struct ClassifyOptions {
   double max_range_m = 6.0;          // m, hypotheses whose base is farther from the camera are noise at the range cap
   double min_footprint_m = 0.02;     // a hypothesis thinner than this is no object (sliver of another edge)
   double min_object_side_m = 0.1;    // one whose longer side is shorter than this is a speck of another edge
+  // A riser's top edge too faint for the edge detector (the top and the front of a dark barrier differ
+  // by a few gray levels, below Canny's thresholds in the noise) is searched for in the image where
+  // the profile needs it, between the base and the outline's top: a step of at least faint_step_gray
+  // in the gray levels averaged along the edge, at least faint_clear_px from both outline edges, with
+  // at least faint_min_face_px of flat face on each side, on a face seen within faint_max_obliquity_rad
+  // of head-on (its normal against the line of sight, on the floor).
+  double faint_step_gray = 3.0;      // gray levels
+  double faint_clear_px = 2.0;       // px
+  double faint_min_face_px = 1.0;    // px
+  double faint_max_obliquity_rad = 1.22;  // 70 deg
   double pose_sigma_rad = 0.0009;    // 1-sigma error of the measured camera orientation
   double pixel_sigma = 0.2;          // px, 1-sigma error of a fitted line
   std::string Validate() const;
@@ -78,9 +90,10 @@ struct ObjectModel {
   bool edge_like = false;
 };
 
+// gray: the image the segments came from (8-bit, K's size), for the faint edges; empty: not searched.
 std::vector<ObjectModel> ClassifyObjects(const SceneAnalysis& scene, const CameraIntrinsics& K,
                                          const Eigen::Isometry3d& X_FC, const RobotModel& robot,
-                                         const ClassifyOptions& options);
+                                         const ClassifyOptions& options, const cv::Mat& gray = cv::Mat());
 
 // Wireframe of an obstacle (box, staircase) in S_F, or a 16-gon prism for a go_around without rectangle.
 std::vector<std::array<Eigen::Vector3d, 2>> Wireframe(const Obstacle& o, bool rectangular);

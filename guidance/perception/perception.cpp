@@ -185,7 +185,7 @@ Observation Perceive(const Frame& frame, const RobotModel& robot, const Percepti
     }
   }
   const auto t3s = Clock::now();
-  std::vector<ObjectModel> models = ClassifyObjects(scene, K, X, robot, o.classify);
+  std::vector<ObjectModel> models = ClassifyObjects(scene, K, X, robot, o.classify, frame.left);
   // Implausible hypotheses (no object's footprint) are never obstacles; they stay in the debug output.
   std::vector<ObjectModel> rejected;
   for (auto it = models.begin(); it != models.end();) {

@@ -1,7 +1,8 @@
-# Perception tests on frames rendered by the sim's renderer (known truth); the library itself never links sim.
+# Perception tests on frames rendered by the sim's renderer (known truth) and one recorded closed-loop frame
+# (data/); the library itself never links sim.
 walkguide_test(perception_tests
   SOURCES test_lines.cpp test_scene.cpp test_classify.cpp test_robustness.cpp test_tracker.cpp
-  LIBS guidance::perception sim::render sim::world)
+  LIBS guidance::perception sim::render sim::world opencv_imgcodecs)
 
 # Debug tool for a person: renders a scene, runs the perception and writes the debug image.
 add_executable(perception_debug_dump debug_dump.cpp)

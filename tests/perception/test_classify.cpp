@@ -3,6 +3,7 @@
 #include "scenes.h"
 
 #include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
 
 using namespace perception_test;
 namespace gp = guidance::perception;
@@ -51,6 +52,79 @@ TEST(Classify, BarrierIsSteppedOver) {
   EXPECT_NEAR(gp::BaseDistance(o), 1.58, 0.01);
 }
 
+// Dark barriers: their top and front differ by a few gray levels (8 at gray 45), too little for Canny
+// in the noise, so often only the outline is found, and its top was read as a front face twice as
+// high and 1.2 cm deep (go_around, partly seen). The faint-edge search finds the front's top edge
+// between the outline's: every one is stepped over, its size within 1 cm.
+TEST(Classify, DarkBarriersWithAFaintTopEdgeAreSteppedOver) {
+  gp::PerceptionOptions blind;
+  blind.classify.faint_step_gray = 1e9;
+  int cases = 0, missed_blind = 0;
+  for (int gray : {40, 45, 50, 70, 90, 110})
+    for (double yaw : {0.0, 13.0, 18.0})
+      for (double d : {1.4, 1.8}) {
+        const auto truth = Box(d, 0.1, yaw, 0.037, 0.46, 0.036, gray);
+        auto g = EmptyArea();
+        Add(g, truth);
+        const guidance::Frame f = Render(g, CameraPose(1.7, guidance::RadToDeg(std::atan2(1.7, d + 0.3))), 21);
+        const gp::Observation obs = gp::Perceive(f, Johnnie(), gp::PerceptionOptions{});
+        const std::string at = "gray " + std::to_string(gray) + ", yaw " + std::to_string(yaw) + ", " + std::to_string(d) + " m";
+        ++cases;
+        const gp::Observation without = gp::Perceive(f, Johnnie(), blind);
+        missed_blind += without.obstacles.size() != 1 || !without.obstacles[0].fully_visible;
+        ASSERT_EQ(obs.obstacles.size(), 1u) << at;
+        const auto& o = obs.obstacles[0];
+        EXPECT_EQ(o.cls, guidance::ObstacleClass::kStepOver) << at;
+        EXPECT_TRUE(o.fully_visible) << at;
+        EXPECT_NEAR(o.length, 0.037, 0.01) << at;
+        EXPECT_NEAR(o.width, 0.46, 0.01) << at;
+        EXPECT_NEAR(o.height, 0.036, 0.01) << at;
+      }
+  // The premise: the edge detector alone misses the edge in a good share of them (15 of the 36).
+  EXPECT_GE(missed_blind, cases / 4) << missed_blind << " of " << cases;
+}
+
+// A dark box close by, its side seen nearly edge-on: a closed-loop frame of a generated scene (2084,
+// step 5), kept as data with its measured camera pose. The side's sliver in the image had a step between
+// its samples and the front's, read as a riser's top 2.8 cm high, and the box's side became a step_over
+// barrier. Faces seen that obliquely are not searched.
+TEST(Classify, ABoxSideSeenEdgeOnIsNoFaintBarrier) {
+  const std::string dir = std::string(std::getenv("WALKGUIDE_SOURCE_DIR") ? std::getenv("WALKGUIDE_SOURCE_DIR") : ".") +
+                          "/tests/perception/data/";
+  guidance::Frame f;
+  f.camera = Camera();
+  f.left = cv::imread(dir + "box_side_edge_on_left.png", cv::IMREAD_GRAYSCALE);
+  f.right = cv::imread(dir + "box_side_edge_on_right.png", cv::IMREAD_GRAYSCALE);
+  ASSERT_FALSE(f.left.empty() || f.right.empty()) << dir;
+  Eigen::Matrix4d M;
+  M << 0.27738713913492430, -0.8167717620038000, 0.5059053902023085, 0.04179115508406484,
+      -0.96075805550386650, -0.2361324360605693, 0.1455521604942043, -0.09797869615760241,
+      0.00057777761433284, -0.5264269763540895, -0.8502201507490393, 1.7, 0, 0, 0, 1;
+  f.X_FC.matrix() = M;
+  f.steady = true;
+  gp::PerceptionOptions any_face;
+  any_face.classify.faint_max_obliquity_rad = 1.5707;
+  int barriers_any = 0;
+  for (const auto& o : gp::Perceive(f, Johnnie(), any_face).obstacles) barriers_any += o.cls == guidance::ObstacleClass::kStepOver;
+  EXPECT_EQ(barriers_any, 1);  // the premise
+  const gp::Observation obs = gp::Perceive(f, Johnnie(), gp::PerceptionOptions{});
+  ASSERT_FALSE(obs.obstacles.empty());
+  for (const auto& o : obs.obstacles) EXPECT_NE(o.cls, guidance::ObstacleClass::kStepOver) << o.length << " x " << o.width << " x " << o.height;
+}
+
+TEST(Classify, FaintEdgeOptionsAreValidated) {
+  for (auto set : {+[](gp::ClassifyOptions& o) { o.faint_step_gray = 0; },
+                   +[](gp::ClassifyOptions& o) { o.faint_step_gray = std::nan(""); },
+                   +[](gp::ClassifyOptions& o) { o.faint_clear_px = -1; },
+                   +[](gp::ClassifyOptions& o) { o.faint_min_face_px = 0; },
+                   +[](gp::ClassifyOptions& o) { o.faint_max_obliquity_rad = 2.0; }}) {
+    gp::PerceptionOptions o;
+    set(o.classify);
+    const std::string e = o.Validate();
+    EXPECT_EQ(e.rfind("classify.faint_", 0), 0u) << e;
+  }
+}
+
 TEST(Classify, StaircaseOfThreeSteps) {
   const auto truth = Stairs(1.8, 0.0, 0, 1.0, {{0.3, 0.06}, {0.3, 0.06}, {0.6, 0.06}});
   const gp::Observation obs = See(truth);
@@ -86,12 +160,9 @@ TEST(Classify, CylinderIsGoAround) {
   EXPECT_NEAR(o.length, 0.4, 0.03);
 }
 
-// Does not hold yet (issue 3 open): one base side seen and the top not, the depth is 0.39 m off. The
-// front top edge comes in three pieces; the short one at the corner is 0.034 rad off, so carried to the
-// base's middle it lies 3.2 px from the others (same_edge_px 1.5) and a second piece of the same edge is
-// taken for the tread's end (depth 0), which ends the profile. Taking pieces on one image line for one
-// edge fixes it (0.3 cm, 0.451 m) but changes the bart-ribbon-inserted closed loop (seed 1 ends blocked).
-TEST(Classify, DISABLED_BartSeesTheBox) {
+// One base side seen and the top not: the front top edge comes in pieces, one of which had been taken
+// for the tread's end (depth 0); the faint-edge search finds the tread (it was 0.39 m off).
+TEST(Classify, BartSeesTheBox) {
   const auto truth = Box(1.5, 0.0, 10, 0.4, 0.5, 0.45);
   const gp::Observation obs = See(truth, 1.0, 30);
   ASSERT_EQ(obs.obstacles.size(), 1u);
