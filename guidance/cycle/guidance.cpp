@@ -95,6 +95,9 @@ MapObservation Guidance::Plausible(const std::vector<Obstacle>& observed) const 
   // new one. A partial view over a known box adds nothing the map has not: it would only spoil its size
   // and faces. Over a staircase it shows the next riser, which the map takes from it. Any of these, when
   // it lies on a known track, still says the obstacle is there: the track is confirmed, not measured.
+  // Two exceptions name their track (MapObservation::refinements): a measured piece within a guessed
+  // one replaces it, and one covering a measured piece is more of it (a staircase seen first from its
+  // side), which the track grows to cover.
   const auto feet = Feet();
   MapObservation m;
   for (const auto& o : observed) {
@@ -105,7 +108,7 @@ MapObservation Guidance::Plausible(const std::vector<Obstacle>& observed) const 
       if (ConvexDistance(base, RectangleCorners(t.pose.p(), t.pose.yaw, t.length, t.width)) < 0.1) track = &t;
     const bool vague = o.sigma_size >= options_.map.unmeasured_sigma;
     const bool useful = !vague && (o.fully_visible || (track && track->cls == ObstacleClass::kStairs));
-    if (!on_feet && track && MeasuresGuess(o, *track, options_.map)) {
+    if (!on_feet && track && (MeasuresGuess(o, *track, options_.map) || ExtendsPiece(o, *track, options_.map))) {
       m.refinements.push_back({track->id, o});
     } else if (!on_feet && (!track || useful)) {
       m.obstacles.push_back(o);

@@ -68,7 +68,28 @@ RiserMatch MatchRiser(const Obstacle& t, const Obstacle& a) {
   return m;
 }
 
+// The rectangle along yaw around the footprint `before` and the view's: centre, length and width of
+// track; its height becomes the larger of both.
+void CoverBoth(const Polygon2& before, const Obstacle& view, double yaw, Obstacle* track) {
+  Polygon2 pts = before;
+  for (const auto& c : Footprint(view)) pts.push_back(c);
+  const Eigen::Vector2d u(std::cos(yaw), std::sin(yaw)), v(-u.y(), u.x());
+  double u0 = 1e300, u1 = -1e300, v0 = 1e300, v1 = -1e300;
+  for (const auto& c : pts) {
+    u0 = std::min(u0, c.dot(u)), u1 = std::max(u1, c.dot(u));
+    v0 = std::min(v0, c.dot(v)), v1 = std::max(v1, c.dot(v));
+  }
+  const Eigen::Vector2d centre = 0.5 * (u0 + u1) * u + 0.5 * (v0 + v1) * v;
+  track->pose.x = centre.x(), track->pose.y = centre.y();
+  track->length = u1 - u0, track->width = v1 - v0;
+  track->height = std::max(track->height, view.height);
+}
+
 }  // namespace
+
+void LocalMap::GrowToCover(const Obstacle& view, Obstacle* track) const {
+  CoverBoth(Footprint(*track), view, track->pose.yaw, track);
+}
 
 void LocalMap::ReplaceTrack(const Obstacle& view, Obstacle* track) const {
   const int id = track->id;
@@ -229,6 +250,14 @@ bool MeasuresGuess(const Obstacle& view, const Obstacle& track, const MapOptions
   return std::all_of(vf.begin(), vf.end(), [&](const Eigen::Vector2d& c) { return NearPolygon(tf, c, options.view_margin); });
 }
 
+bool ExtendsPiece(const Obstacle& view, const Obstacle& track, const MapOptions& options) {
+  if (view.fully_visible || track.fully_visible || view.cls != ObstacleClass::kGoAround || track.cls != ObstacleClass::kGoAround)
+    return false;
+  if (view.sigma_size >= options.unmeasured_sigma || track.sigma_size >= options.unmeasured_sigma) return false;
+  const Polygon2 tf = Footprint(track), vf = Footprint(view);
+  return std::all_of(tf.begin(), tf.end(), [&](const Eigen::Vector2d& c) { return NearPolygon(vf, c, options.view_margin); });
+}
+
 Obstacle TransformObstacle(const Obstacle& o_A, const Pose2& X_BA, double dz_BA) {
   Obstacle o_B = o_A;
   o_B.pose = X_BA.Compose(o_A.pose);
@@ -259,6 +288,9 @@ MapUpdateStats LocalMap::Update(const MapObservation& obs) {
       matched[i] = true, state_[i].misses = 0;
       if (MeasuresGuess(r.view, obstacles_[i], options_)) {
         ReplaceTrack(r.view, &obstacles_[i]);
+        ++stats.fused;
+      } else if (ExtendsPiece(r.view, obstacles_[i], options_)) {
+        GrowToCover(r.view, &obstacles_[i]);
         ++stats.fused;
       } else {
         ++stats.confirmed;
@@ -387,18 +419,7 @@ MapUpdateStats LocalMap::Update(const MapObservation& obs) {
       // all of both, so the track becomes the rectangle around them. Taken along the track's axes before
       // the yaw was fused, then turned: along the fused yaw, every view of the same piece would grow the
       // rectangle by its turn, without end.
-      Polygon2 pts = before;
-      for (const auto& c : Footprint(a)) pts.push_back(c);
-      const Eigen::Vector2d u(std::cos(yaw_before), std::sin(yaw_before)), v(-u.y(), u.x());
-      double u0 = 1e300, u1 = -1e300, v0 = 1e300, v1 = -1e300;
-      for (const auto& c : pts) {
-        u0 = std::min(u0, c.dot(u)), u1 = std::max(u1, c.dot(u));
-        v0 = std::min(v0, c.dot(v)), v1 = std::max(v1, c.dot(v));
-      }
-      const Eigen::Vector2d centre = 0.5 * (u0 + u1) * u + 0.5 * (v0 + v1) * v;
-      t.pose.x = centre.x(), t.pose.y = centre.y();
-      t.length = u1 - u0, t.width = v1 - v0;
-      t.height = std::max(t.height, a.height);
+      CoverBoth(before, a, yaw_before, &t);
     } else if (a.fully_visible) {
       if (t.fully_visible) {
         ++s.full_views;

@@ -79,7 +79,8 @@ struct MapObservation {
   // matched, so they are not taken for gone, and nothing of them changes.
   std::vector<int> confirmed_ids;
   // Measured partial views of partly seen tracks whose size was a guess (MeasuresGuess): each replaces
-  // the track it names, when that still holds.
+  // the track it names, when that still holds; or that cover a measured partly seen track
+  // (ExtendsPiece): the track grows to cover the view as well.
   struct Refinement {
     int track_id = -1;
     Obstacle view;
@@ -136,6 +137,8 @@ class LocalMap {
  private:
   // The track becomes the view: its id stays, its sigmas are at least the minimum ones.
   void ReplaceTrack(const Obstacle& view, Obstacle* track) const;
+  // The track grows, along its own axes, to cover the view as well.
+  void GrowToCover(const Obstacle& view, Obstacle* track) const;
   // Fuses a partial view's near face and yaw into a full track; false when they do not agree.
   bool FuseNearFace(const Obstacle& partial, Obstacle* track) const;
 
@@ -158,6 +161,11 @@ class LocalMap {
 // A measured partial view lying within (view_margin) a partly seen track whose size was a guess
 // (sigma_size >= unmeasured_sigma): a sharper view of the same piece, which may replace the guess.
 bool MeasuresGuess(const Obstacle& view, const Obstacle& track, const MapOptions& options);
+
+// A measured partial go-around view that covers (view_margin) a measured partly seen go-around track:
+// more of the same piece (a wider part of a staircase seen from its side first), which the track grows
+// to cover.
+bool ExtendsPiece(const Obstacle& view, const Obstacle& track, const MapOptions& options);
 
 // Maps an obstacle given in frame A into frame B, with X_BA the pose of A in B (exact inverse pairs).
 Obstacle TransformObstacle(const Obstacle& o_A, const Pose2& X_BA, double dz_BA);

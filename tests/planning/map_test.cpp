@@ -263,6 +263,42 @@ TEST(LocalMap, AMeasuredPieceWithinAGuessReplacesIt) {
   EXPECT_FALSE(MeasuresGuess(within, t, map.options()));
 }
 
+// A staircase seen first from its side as a piece 0.77 m wide, then from in front as a piece 1.14 m wide
+// that covers the first (generated-johnnie-2005): the track grows to cover it. It used to stay the
+// first piece, 0.37 m short of the staircase's edge, and the robot walking past that edge hit a riser.
+// A view that covers only part of the track (another piece beside it) does not grow it.
+TEST(LocalMap, AWiderPartialViewCoveringAPieceGrowsIt) {
+  LocalMap map;
+  const Polygon2 visible = Rect(0.1, 4, -1.5, 1.5);
+  Obstacle side = Piece(2.15, 0.3, 0.774, 0.108, 0.003);
+  side.pose.y = -0.19;
+  SeeOnce(map, side, visible);
+  ASSERT_EQ(map.obstacles().size(), 1u);
+  Obstacle front = Piece(2.37, 0.735, 1.137, 0.256, 0.002);
+  front.pose.y = -0.03;
+  Obstacle beside = Piece(2.37, 0.735, 0.5, 0.256, 0.002);
+  beside.pose.y = 0.4;
+  EXPECT_TRUE(ExtendsPiece(front, map.obstacles()[0], map.options()));
+  EXPECT_FALSE(ExtendsPiece(beside, map.obstacles()[0], map.options()));
+  MapObservation a;
+  a.visible_F = visible;
+  a.refinements = {{map.obstacles()[0].id, beside}};
+  map.Update(a);
+  ASSERT_EQ(map.obstacles().size(), 1u);
+  EXPECT_NEAR(map.obstacles()[0].width, 0.774, 1e-9);
+  a.refinements = {{map.obstacles()[0].id, front}};
+  map.Update(a);
+  ASSERT_EQ(map.obstacles().size(), 1u);
+  const Obstacle& t = map.obstacles()[0];
+  EXPECT_EQ(t.id, 0);
+  EXPECT_NEAR(t.pose.x - 0.5 * t.length, 2.0, 1e-9);   // the near face stays
+  EXPECT_NEAR(t.pose.x + 0.5 * t.length, 2.7375, 1e-9);
+  EXPECT_NEAR(t.pose.y - 0.5 * t.width, -0.5985, 1e-9);
+  EXPECT_NEAR(t.pose.y + 0.5 * t.width, 0.5385, 1e-9);
+  EXPECT_NEAR(t.height, 0.256, 1e-9);
+  EXPECT_FALSE(t.fully_visible);
+}
+
 // A box confirmed by several full views keeps its size and place when one odd view (its outline taken
 // for a round object from an oblique angle) disagrees; a young track would take the larger footprint.
 TEST(LocalMap, ASettledTrackIsNotReplacedByOneOddView) {
