@@ -151,7 +151,7 @@ TrackUpdate Tracker::Update(const Frame& frame) {
     double dyaw = 0, wsum = 0;
     Eigen::Vector2d shift(0, 0);
     for (const auto& me : meas) dyaw += me.weight * me.dyaw, wsum += me.weight;
-    dyaw /= wsum;
+    dyaw = wsum > 0 ? dyaw / wsum : 0.0;
     for (const auto& me : meas) shift += me.dist * me.n;
     if (meas.size() > 2) shift /= 0.5 * meas.size();
     tr.poses.push_back({ob.pose.x + shift.x(), ob.pose.y + shift.y(), ob.pose.yaw + dyaw});
@@ -211,9 +211,10 @@ void Tracker::AddObservation(const Observation& obs) {
       continue;
     }
     ++t.full_votes[ob.cls];
-    // Running means of the size; the box's axes may come swapped: match them first.
+    // Running means of the size; the box's axes may come swapped: match them first (not for the first
+    // full view, whose pose the track takes).
     const double dyaw = std::abs(WrapAngle(ob.pose.yaw - t.current.pose.yaw));
-    const bool swapped = dyaw > 0.25 * kPi && dyaw < 0.75 * kPi;
+    const bool swapped = t.size_n > 0 && dyaw > 0.25 * kPi && dyaw < 0.75 * kPi;
     const double L = swapped ? ob.width : ob.length, Wd = swapped ? ob.length : ob.width;
     const double k = 1.0 / (t.size_n + 1);  // the first full view replaces a partial bound (size_n 0)
     if (t.size_n == 0) {

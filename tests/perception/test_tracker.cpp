@@ -124,3 +124,31 @@ TEST(Tracker, ShortEdgesDoNotTurnAFarBarrier) {
   const double dyaw = guidance::WrapAngle(est[0].pose.yaw - truth.yaw);
   EXPECT_LT(std::abs(std::remainder(dyaw, guidance::kPi)), guidance::DegToRad(2.0)) << guidance::RadToDeg(dyaw);
 }
+
+// The first full view may name the box's axes the other way round than the cut outline did (yaw 90
+// degrees, length and width swapped): the track takes its pose, so it takes its length and width as
+// they are, not matched to the outline's axes.
+TEST(Tracker, TheFirstFullViewKeepsItsOwnAxes) {
+  guidance::Obstacle cut;
+  cut.cls = guidance::ObstacleClass::kGoAround;
+  cut.fully_visible = false;
+  cut.pose = {1.786, 0.0, 0.0};
+  cut.length = 0.012, cut.width = 0.8, cut.height = 0.079;
+  cut.sigma_pos = cut.sigma_size = 0.002;
+  guidance::Obstacle full = cut;
+  full.cls = guidance::ObstacleClass::kStepOver;
+  full.fully_visible = true;
+  full.pose = {1.80, 0.0, guidance::kPi / 2};
+  full.length = 0.8, full.width = 0.04, full.height = 0.08;
+  gp::Tracker tracker;
+  tracker.Start(4, {cut});
+  gp::Observation obs;
+  obs.step = 4;
+  obs.obstacles = {full};
+  tracker.AddObservation(obs);
+  const auto est = tracker.Estimates();
+  ASSERT_EQ(est.size(), 1u);
+  EXPECT_NEAR(gp::BaseDistance(est[0]), 1.78, 1e-9);
+  EXPECT_NEAR(est[0].length, 0.8, 1e-12);
+  EXPECT_NEAR(est[0].width, 0.04, 1e-12);
+}
