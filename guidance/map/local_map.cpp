@@ -85,11 +85,12 @@ void CoverBoth(const Polygon2& before, const Obstacle& view, double yaw, Obstacl
   track->height = std::max(track->height, view.height);
 }
 
-}  // namespace
-
-void LocalMap::GrowToCover(const Obstacle& view, Obstacle* track) const {
-  CoverBoth(Footprint(*track), view, track->pose.yaw, track);
+// Every corner of `inner` lies within margin of `outer`.
+bool Within(const Polygon2& inner, const Polygon2& outer, double margin) {
+  return std::all_of(inner.begin(), inner.end(), [&](const Eigen::Vector2d& c) { return NearPolygon(outer, c, margin); });
 }
+
+}  // namespace
 
 void LocalMap::ReplaceTrack(const Obstacle& view, Obstacle* track) const {
   const int id = track->id;
@@ -246,16 +247,14 @@ void LocalMap::Clear() {
 bool MeasuresGuess(const Obstacle& view, const Obstacle& track, const MapOptions& options) {
   if (view.fully_visible || track.fully_visible || track.cls != ObstacleClass::kGoAround) return false;
   if (view.sigma_size >= options.unmeasured_sigma || track.sigma_size < options.unmeasured_sigma) return false;
-  const Polygon2 tf = Footprint(track), vf = Footprint(view);
-  return std::all_of(vf.begin(), vf.end(), [&](const Eigen::Vector2d& c) { return NearPolygon(tf, c, options.view_margin); });
+  return Within(Footprint(view), Footprint(track), options.view_margin);
 }
 
 bool ExtendsPiece(const Obstacle& view, const Obstacle& track, const MapOptions& options) {
   if (view.fully_visible || track.fully_visible || view.cls != ObstacleClass::kGoAround || track.cls != ObstacleClass::kGoAround)
     return false;
   if (view.sigma_size >= options.unmeasured_sigma || track.sigma_size >= options.unmeasured_sigma) return false;
-  const Polygon2 tf = Footprint(track), vf = Footprint(view);
-  return std::all_of(tf.begin(), tf.end(), [&](const Eigen::Vector2d& c) { return NearPolygon(vf, c, options.view_margin); });
+  return Within(Footprint(track), Footprint(view), options.view_margin);
 }
 
 Obstacle TransformObstacle(const Obstacle& o_A, const Pose2& X_BA, double dz_BA) {
@@ -290,7 +289,7 @@ MapUpdateStats LocalMap::Update(const MapObservation& obs) {
         ReplaceTrack(r.view, &obstacles_[i]);
         ++stats.fused;
       } else if (ExtendsPiece(r.view, obstacles_[i], options_)) {
-        GrowToCover(r.view, &obstacles_[i]);
+        CoverBoth(Footprint(obstacles_[i]), r.view, obstacles_[i].pose.yaw, &obstacles_[i]);
         ++stats.fused;
       } else {
         ++stats.confirmed;
@@ -314,9 +313,7 @@ MapUpdateStats LocalMap::Update(const MapObservation& obs) {
       // A smaller staircase lying on it is a close-up of some of its steps.
       const bool on_stairs = t.cls == ObstacleClass::kStairs && state_[i].full_views >= options_.settled_views &&
                              (o.cls != ObstacleClass::kStairs || o.length * o.width < t.length * t.width) &&
-                             std::all_of(of.begin(), of.end(), [&](const Eigen::Vector2d& c) {
-                               return NearPolygon(tf, c, options_.match_distance);
-                             });
+                             Within(of, tf, options_.match_distance);
       const bool piece = on_stairs || (!o.fully_visible && t.fully_visible && NearPolygon(tf, o.pose.p(), options_.match_distance));
       const double gate = options_.match_distance + options_.gate_sigmas * std::hypot(t.sigma_pos, o.sigma_pos);
       if (t.cls == ObstacleClass::kStairs && o.cls == ObstacleClass::kStairs && t.fully_visible && o.fully_visible) {

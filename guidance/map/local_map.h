@@ -137,8 +137,6 @@ class LocalMap {
  private:
   // The track becomes the view: its id stays, its sigmas are at least the minimum ones.
   void ReplaceTrack(const Obstacle& view, Obstacle* track) const;
-  // The track grows, along its own axes, to cover the view as well.
-  void GrowToCover(const Obstacle& view, Obstacle* track) const;
   // Fuses a partial view's near face and yaw into a full track; false when they do not agree.
   bool FuseNearFace(const Obstacle& partial, Obstacle* track) const;
 

@@ -1,5 +1,6 @@
 #include "guidance/perception/classify.h"
 
+#include "guidance/perception/sample.h"
 #include "guidance/perception/view.h"
 
 #include <algorithm>
@@ -101,11 +102,7 @@ std::optional<double> FaintRiserTop(const View& view, const cv::Mat& gray, const
     for (int j = 0; j <= m; ++j) {
       const auto px = view.ProjectF({q.x(), q.y(), z_top * j / m});
       if (!px || px->x() < 0 || px->y() < 0 || px->x() > gray.cols - 2 || px->y() > gray.rows - 2) continue;
-      const int x0 = static_cast<int>(px->x()), y0 = static_cast<int>(px->y());
-      const double fx = px->x() - x0, fy = px->y() - y0;
-      const uchar* r0 = gray.ptr<uchar>(y0);
-      const uchar* r1 = gray.ptr<uchar>(y0 + 1);
-      g[j] += (1 - fy) * ((1 - fx) * r0[x0] + fx * r0[x0 + 1]) + fy * ((1 - fx) * r1[x0] + fx * r1[x0 + 1]);
+      g[j] += Bilinear(gray, px->x(), px->y());
       ++n[j];
     }
   }

@@ -1,5 +1,7 @@
 #include "guidance/perception/perception.h"
 
+#include "guidance/perception/sample.h"
+
 #include "guidance/perception/view.h"
 
 #include <opencv2/imgproc.hpp>
@@ -48,15 +50,6 @@ std::array<Eigen::Vector2d, 2> NearFace(const Obstacle& o, const Eigen::Vector2d
   return best;
 }
 
-double Bilinear(const cv::Mat& g, double x, double y) {
-  x = std::clamp(x, 0.0, g.cols - 1.001);
-  y = std::clamp(y, 0.0, g.rows - 1.001);
-  const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
-  const double fx = x - x0, fy = y - y0;
-  const uchar* r0 = g.ptr<uchar>(y0);
-  const uchar* r1 = g.ptr<uchar>(y0 + 1);
-  return (1 - fy) * ((1 - fx) * r0[x0] + fx * r0[x0 + 1]) + fy * ((1 - fx) * r1[x0] + fx * r1[x0 + 1]);
-}
 }  // namespace
 
 double EstimateBlur(const cv::Mat& gray, const std::vector<EdgeContour>& contours, const cv::Mat& dx, const cv::Mat& dy,

@@ -1,5 +1,6 @@
 #include "guidance/perception/tracker.h"
 
+#include "guidance/perception/sample.h"
 #include "guidance/perception/view.h"
 
 #include <algorithm>
@@ -41,16 +42,6 @@ Tracker::Track Tracker::NewTrack(const Obstacle& ob) {
   if (ob.fully_visible) t.full_votes[ob.cls] = 1, t.size_n = 1;
   return t;
 }
-
-namespace {
-double Bilinear(const cv::Mat& g, double x, double y) {
-  const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
-  const double fx = x - x0, fy = y - y0;
-  const uchar* r0 = g.ptr<uchar>(y0);
-  const uchar* r1 = g.ptr<uchar>(y0 + 1);
-  return (1 - fy) * ((1 - fx) * r0[x0] + fx * r0[x0 + 1]) + fy * ((1 - fx) * r1[x0] + fx * r1[x0 + 1]);
-}
-}  // namespace
 
 TrackUpdate Tracker::Update(const Frame& frame) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -155,7 +146,6 @@ TrackUpdate Tracker::Update(const Frame& frame) {
     for (const auto& me : meas) shift += me.dist * me.n;
     if (meas.size() > 2) shift /= 0.5 * meas.size();
     tr.poses.push_back({ob.pose.x + shift.x(), ob.pose.y + shift.y(), ob.pose.yaw + dyaw});
-    if (meas.size() == 1) tr.edge_normals.push_back(meas[0].n);
     Refresh(tr);
   }
   ++frames_;
@@ -221,7 +211,6 @@ void Tracker::AddObservation(const Observation& obs) {
       // The poses so far place a cut outline's centre: measured against this view's size, they start anew.
       t.steps = ob.steps;
       t.poses.assign(1, {ob.pose.x, ob.pose.y, ob.pose.yaw});
-      t.edge_normals.clear();
       t.current.sigma_pos = ob.sigma_pos;
     }
     t.current.fully_visible = true;

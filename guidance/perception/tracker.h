@@ -53,7 +53,6 @@ class Tracker {
   struct Track {
     Obstacle current;
     std::vector<Eigen::Vector3d> poses;  // measured (x, y, yaw) per frame, the analysis first
-    std::vector<Eigen::Vector2d> edge_normals;  // normals of the edges measured, per pose
     int size_n = 0;  // fully seen views averaged into the size (0: the size is the first view's bound)
     double length = 0, width = 0, height = 0;
     std::vector<StairStep> steps;

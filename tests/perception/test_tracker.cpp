@@ -8,6 +8,37 @@
 using namespace perception_test;
 namespace gp = guidance::perception;
 
+namespace {
+// A barrier's outline as perception gives it when its top edge is lost: the top read as a front face,
+// 1.2 cm deep and 7.9 cm high, go_around, partly seen; near face at x = 1.78.
+guidance::Obstacle CutBarrierOutline() {
+  guidance::Obstacle o;
+  o.cls = guidance::ObstacleClass::kGoAround;
+  o.fully_visible = false;
+  o.pose = {1.786, 0.0, 0.0};
+  o.length = 0.012, o.width = 0.8, o.height = 0.079;
+  o.sigma_pos = o.sigma_size = 0.002;
+  return o;
+}
+
+// The same barrier seen whole (4 x 80 x 8 cm, near face at x = 1.78), its axes named at `yaw`.
+guidance::Obstacle FullBarrierView(double yaw, double length, double width) {
+  guidance::Obstacle o = CutBarrierOutline();
+  o.cls = guidance::ObstacleClass::kStepOver;
+  o.fully_visible = true;
+  o.pose = {1.80, 0.0, yaw};
+  o.length = length, o.width = width, o.height = 0.08;
+  return o;
+}
+
+gp::Observation Seen(int step, const guidance::Obstacle& o) {
+  gp::Observation obs;
+  obs.step = step;
+  obs.obstacles = {o};
+  return obs;
+}
+}  // namespace
+
 TEST(Tracker, AveragesSteadyFramesAndShrinksSigma) {
   auto g = EmptyArea();
   const auto truth = Box(1.8, 0.0, 0, 0.04, 0.8, 0.08, 60);  // near edge at x = 1.78
@@ -70,24 +101,11 @@ TEST(Tracker, IgnoresFramesOutsideTheSteadyPhaseAndOtherSteps) {
 // A cut outline is a lower bound and says go_around whatever the obstacle is: the first full view
 // replaces its size and the centre placed from it, and from then on only full views vote for the class.
 TEST(Tracker, AFullViewReplacesThePartlySeenFirstOneAndOutvotesCutOutlines) {
-  guidance::Obstacle cut;  // a barrier's outline, its top read as a front face: 1.2 cm deep, 7.9 cm high
-  cut.cls = guidance::ObstacleClass::kGoAround;
-  cut.fully_visible = false;
-  cut.pose = {1.786, 0.0, 0.0};
-  cut.length = 0.012, cut.width = 0.8, cut.height = 0.079;
-  cut.sigma_pos = cut.sigma_size = 0.002;
-  guidance::Obstacle full = cut;
-  full.cls = guidance::ObstacleClass::kStepOver;
-  full.fully_visible = true;
-  full.pose = {1.80, 0.0, 0.0};
-  full.length = 0.04, full.height = 0.08;
+  const guidance::Obstacle cut = CutBarrierOutline();
   gp::Tracker tracker;
   tracker.Start(4, {cut});
-  gp::Observation obs;
-  obs.step = 4;
-  obs.obstacles = {full};
-  tracker.AddObservation(obs);
-  obs.obstacles = {cut};
+  tracker.AddObservation(Seen(4, FullBarrierView(0.0, 0.04, 0.8)));
+  gp::Observation obs = Seen(4, cut);
   for (int k = 0; k < 3; ++k) tracker.AddObservation(obs);  // outvoting it 4 to 1
   const auto est = tracker.Estimates();
   ASSERT_EQ(est.size(), 1u);
@@ -129,23 +147,9 @@ TEST(Tracker, ShortEdgesDoNotTurnAFarBarrier) {
 // degrees, length and width swapped): the track takes its pose, so it takes its length and width as
 // they are, not matched to the outline's axes.
 TEST(Tracker, TheFirstFullViewKeepsItsOwnAxes) {
-  guidance::Obstacle cut;
-  cut.cls = guidance::ObstacleClass::kGoAround;
-  cut.fully_visible = false;
-  cut.pose = {1.786, 0.0, 0.0};
-  cut.length = 0.012, cut.width = 0.8, cut.height = 0.079;
-  cut.sigma_pos = cut.sigma_size = 0.002;
-  guidance::Obstacle full = cut;
-  full.cls = guidance::ObstacleClass::kStepOver;
-  full.fully_visible = true;
-  full.pose = {1.80, 0.0, guidance::kPi / 2};
-  full.length = 0.8, full.width = 0.04, full.height = 0.08;
   gp::Tracker tracker;
-  tracker.Start(4, {cut});
-  gp::Observation obs;
-  obs.step = 4;
-  obs.obstacles = {full};
-  tracker.AddObservation(obs);
+  tracker.Start(4, {CutBarrierOutline()});
+  tracker.AddObservation(Seen(4, FullBarrierView(guidance::kPi / 2, 0.8, 0.04)));
   const auto est = tracker.Estimates();
   ASSERT_EQ(est.size(), 1u);
   EXPECT_NEAR(gp::BaseDistance(est[0]), 1.78, 1e-9);

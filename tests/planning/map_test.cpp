@@ -44,6 +44,14 @@ void SeeOnce(LocalMap& map, const std::vector<Obstacle>& seen, const Polygon2& v
 }
 void SeeOnce(LocalMap& map, const Obstacle& o, const Polygon2& visible) { SeeOnce(map, std::vector<Obstacle>{o}, visible); }
 
+// One update in which `view` is offered as a refinement of the map's only track.
+void Refine(LocalMap& map, const Obstacle& view, const Polygon2& visible) {
+  MapObservation a;
+  a.visible_F = visible;
+  a.refinements = {{map.obstacles().at(0).id, view}};
+  map.Update(a);
+}
+
 // The map after `o` was seen whole settled_views times in the region `visible`.
 void Settle(LocalMap& map, const Obstacle& o, const Polygon2& visible) {
   MapObservation a;
@@ -243,14 +251,10 @@ TEST(LocalMap, AMeasuredPieceWithinAGuessReplacesIt) {
   EXPECT_FALSE(MeasuresGuess(outside, map.obstacles()[0], map.options()));
   const Obstacle within = Piece(1.01, 0.43, 0.61, 0.45, 0.005);
   ASSERT_TRUE(MeasuresGuess(within, map.obstacles()[0], map.options()));
-  MapObservation a;
-  a.visible_F = visible;
-  a.refinements = {{map.obstacles()[0].id, outside}};
-  map.Update(a);
+  Refine(map, outside, visible);
   ASSERT_EQ(map.obstacles().size(), 1u);
   EXPECT_NEAR(map.obstacles()[0].length, 1.26, 1e-9);
-  a.refinements = {{map.obstacles()[0].id, within}};
-  map.Update(a);
+  Refine(map, within, visible);
   ASSERT_EQ(map.obstacles().size(), 1u);
   const Obstacle& t = map.obstacles()[0];
   EXPECT_EQ(t.id, 0);
@@ -280,14 +284,10 @@ TEST(LocalMap, AWiderPartialViewCoveringAPieceGrowsIt) {
   beside.pose.y = 0.4;
   EXPECT_TRUE(ExtendsPiece(front, map.obstacles()[0], map.options()));
   EXPECT_FALSE(ExtendsPiece(beside, map.obstacles()[0], map.options()));
-  MapObservation a;
-  a.visible_F = visible;
-  a.refinements = {{map.obstacles()[0].id, beside}};
-  map.Update(a);
+  Refine(map, beside, visible);
   ASSERT_EQ(map.obstacles().size(), 1u);
   EXPECT_NEAR(map.obstacles()[0].width, 0.774, 1e-9);
-  a.refinements = {{map.obstacles()[0].id, front}};
-  map.Update(a);
+  Refine(map, front, visible);
   ASSERT_EQ(map.obstacles().size(), 1u);
   const Obstacle& t = map.obstacles()[0];
   EXPECT_EQ(t.id, 0);
