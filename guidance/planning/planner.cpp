@@ -192,6 +192,11 @@ class Expander {
       return e;
     }
     const Foothold landing = st.foothold;
+    if (auto rise = checker_.CheckRise(s.stance, landing)) {
+      rise_refusal_ = *rise;
+      e.refusal = &rise_refusal_;
+      return e;
+    }
     const SwingResult& sw = Swing(s.swing, landing, p.clearance, s.depth == 0);
     if (!sw.ok) {
       e.refusal = &sw.refusal;
@@ -260,6 +265,7 @@ class Expander {
   MemoStore own_;
   StanceResult last_stance_;
   SwingResult last_swing_;
+  Refusal rise_refusal_;
   int Keep(bool ok, const Refusal& r) {
     if (ok) return -1;
     refusals_.push_back(r);
@@ -457,35 +463,51 @@ double Ratio(const std::vector<int>& seq, const RobotModel& r, double l0) {
 //    minimises sum(k - rho d), by dynamic programming over (state, depth) on that graph, backwards from
 //    the deepest layer. The graph is a DAG (every primitive advances), so this is the minimum over all
 //    sequences the enumeration visits.
+// What ends a straight sequence: every heel beyond the lane's obstacle (seed 001), or, for a climb, both
+// feet on one tread.
+struct StraightEnd {
+  Lane lane;
+  int surface = -1;  // >= 0: both feet stand on this surface (1000 * staircase id + tread) instead
+};
+
 class StraightGraph {
  public:
-  StraightGraph(Problem& pb, const Lane& lane, Deadline& dl, RefusalKeeper& refusals)
-      : pb_(pb), lane_(lane), dl_(dl), refusals_(refusals), ex_(*pb.active, *pb.checker, pb.ahead.get(), pb.options, true) {}
+  // `robot` holds the straight primitives searched, `graph` their successors; at most max_nodes expansions.
+  StraightGraph(Problem& pb, const RobotModel& robot, const PrimitiveGraph& graph, const StraightEnd& end,
+                long max_nodes, Deadline& dl, RefusalKeeper& refusals)
+      : pb_(pb), robot_(robot), graph_(graph), end_(end), max_nodes_(max_nodes), dl_(dl), refusals_(refusals),
+        ex_(robot, *pb.checker, pb.ahead.get(), pb.options, true) {}
 
   // False when the deadline or max_nodes interrupted it.
   bool Build() {
     const int max_steps = pb_.options.max_steps;
-    const RobotModel& r = *pb_.active;
+    const RobotModel& r = robot_;
+    const bool on_surface = end_.surface >= 0;
     nodes_.push_back({pb_.root, 0, 0, 0});
     index_.FindOrInsert(MakeKey(pb_.root), 0);
     for (size_t i = 0; i < nodes_.size(); ++i) {
-      if (dl_.Check() || expanded_ >= pb_.options.max_nodes) return false;
+      if (dl_.Check() || expanded_ >= max_nodes_) return false;
       ++expanded_;
       const State s = nodes_[i].s;
       const int depth = nodes_[i].depth;
       nodes_[i].first_edge = static_cast<int>(edges_.size());
       const double c = std::cos(s.stance.pose.yaw), sn = std::sin(s.stance.pose.yaw);
       const double side = SideOf(Other(s.stance_foot));
-      for (int j : pb_.graph.Successors(s.last_length)) {
+      for (int j : graph_.Successors(s.last_length)) {
         const Primitive& p = r.primitives[static_cast<size_t>(j)];
         const Pose2 target = Place(s.stance.pose, c, sn, p, side, r.stance_width);
         // A child that neither passes nor may go on is dropped before any check.
-        const bool passed = HeelX({target, 0.0, -1}, r.foot) >= lane_.x_pass && HeelX(s.stance, r.foot) >= lane_.x_pass;
-        if (!passed && depth + 1 >= max_steps) continue;
+        bool passed = !on_surface && HeelX({target, 0.0, -1}, r.foot) >= end_.lane.x_pass &&
+                      HeelX(s.stance, r.foot) >= end_.lane.x_pass;
+        if (!on_surface && !passed && depth + 1 >= max_steps) continue;
         Expander::Edge e = ex_.Apply(s, j, &target);
         if (!e.ok) {
           refusals_.Offer(*e.refusal, p.name, s.stance.pose.x);
           continue;
+        }
+        if (on_surface) {
+          passed = e.child.stance.surface == end_.surface && s.stance.surface == end_.surface;
+          if (!passed && depth + 1 >= max_steps) continue;
         }
         SEdge edge{j, -1, e.apex_z, p.cost, 0.5 * (s.last_length + p.length)};
         if (!passed) {
@@ -550,7 +572,7 @@ class StraightGraph {
   void Steps(const std::vector<int>& path, std::vector<int>* seq, std::vector<PlannedStep>* steps) const {
     seq->clear(), steps->clear();
     State s = nodes_[0].s;
-    const RobotModel& r = *pb_.active;
+    const RobotModel& r = robot_;
     for (int k : path) {
       const SEdge& e = edges_[static_cast<size_t>(k)];
       const Primitive& p = r.primitives[static_cast<size_t>(e.prim)];
@@ -607,7 +629,10 @@ class StraightGraph {
   }
 
   Problem& pb_;
-  const Lane& lane_;
+  const RobotModel& robot_;
+  const PrimitiveGraph& graph_;
+  StraightEnd end_;
+  long max_nodes_;
   Deadline& dl_;
   RefusalKeeper& refusals_;
   Expander ex_;
@@ -663,6 +688,39 @@ bool Nominal(Problem& pb, const PlanRequest& req, PlanResult* res, RefusalKeeper
   return true;
 }
 
+// The sequence of least eq. (5) ratio through a straight graph, by Dinkelbach iterations on its
+// sum(k - rho d). complete: the graph was built whole and the optimum proved (or no sequence exists).
+struct StraightBest {
+  std::vector<PlannedStep> steps;  // empty: none
+  double ratio = kInf;
+  bool complete = false;
+};
+
+StraightBest SolveRatio(StraightGraph& graph, const RobotModel& r, double l0, const PlannerOptions& o) {
+  StraightBest best;
+  if (!graph.Build()) return best;
+  std::vector<int> path, seq;
+  std::vector<PlannedStep> steps;
+  double rho = 0.0;
+  for (int it = 0; it < o.max_ratio_iterations; ++it) {
+    const double v = graph.Solve(rho, &path);
+    if (path.empty()) {  // no sequence at all
+      best.complete = true;
+      break;
+    }
+    graph.Steps(path, &seq, &steps);
+    const double ratio = Ratio(seq, r, l0);
+    if (ratio < best.ratio) best.ratio = ratio, best.steps = steps;
+    // F(rho) = min(N - rho D) >= 0 means rho is the optimal ratio (Dinkelbach).
+    if (it > 0 && v > -o.ratio_tolerance * std::max(1.0, std::abs(rho))) {
+      best.complete = true;
+      break;
+    }
+    rho = best.ratio;
+  }
+  return best;
+}
+
 PlanResult PlanStraight(Problem& pb, const PlanRequest& req, Deadline& dl) {
   PlanResult res;
   RefusalKeeper refusals;
@@ -676,37 +734,17 @@ PlanResult PlanStraight(Problem& pb, const PlanRequest& req, Deadline& dl) {
       return res;
     }
   }
-  StraightGraph graph(pb, lane, dl, refusals);
-  const bool built = graph.Build();
-  std::vector<int> path, seq, best_seq;
-  std::vector<PlannedStep> steps, best_steps;
-  double rho = 0.0, best_ratio = kInf;
-  bool complete = false;
-  for (int it = 0; built && it < pb.options.max_ratio_iterations; ++it) {
-    const double v = graph.Solve(rho, &path);
-    if (path.empty()) {  // no sequence at all: blocked
-      complete = true;
-      break;
-    }
-    graph.Steps(path, &seq, &steps);
-    const double ratio = Ratio(seq, *pb.active, req.previous_step_length);
-    if (ratio < best_ratio) best_ratio = ratio, best_seq = seq, best_steps = steps;
-    // F(rho) = min(N - rho D) >= 0 means rho is the optimal ratio (Dinkelbach).
-    if (it > 0 && v > -pb.options.ratio_tolerance * std::max(1.0, std::abs(rho))) {
-      complete = true;
-      break;
-    }
-    rho = best_ratio;
-  }
+  StraightGraph graph(pb, *pb.active, pb.graph, {lane, -1}, pb.options.max_nodes, dl, refusals);
+  const StraightBest best = SolveRatio(graph, *pb.active, req.previous_step_length, pb.options);
   res.nodes_expanded = graph.nodes();
   res.edges_checked += graph.checks();
-  if (!best_seq.empty()) {
-    res.status = complete ? PlanResult::Status::kFound : PlanResult::Status::kDeadline;
-    res.steps = best_steps;
-    res.cost = best_ratio;
+  if (!best.steps.empty()) {
+    res.status = best.complete ? PlanResult::Status::kFound : PlanResult::Status::kDeadline;
+    res.steps = best.steps;
+    res.cost = best.ratio;
     res.reaches_target = true;
   } else {
-    res.status = complete ? PlanResult::Status::kBlocked : PlanResult::Status::kDeadline;
+    res.status = best.complete ? PlanResult::Status::kBlocked : PlanResult::Status::kDeadline;
     res.refusal = refusals.best;
     if (res.status == PlanResult::Status::kBlocked && res.refusal.kind == RefusalKind::kNone)
       res.refusal.detail = "no sequence passes obstacle " + std::to_string(lane.obstacle_id) + " within " +
@@ -1254,6 +1292,36 @@ double BorderPenalty(const Eigen::Vector2d& p, const Polygon2& area, const Plann
   return o.border_cost * std::max(0.0, 1.0 - d / o.border_clearance);
 }
 
+// A climb (PlannerOptions::climb_max_yaw): the straight search toward both feet on the tread holding
+// the target, along the stance foot's heading. Its steps index the robot's primitives.
+StraightBest Climb(Problem& pb, Deadline& dl, long* nodes) {
+  const PlannerOptions& o = pb.options;
+  if (o.climb_max_nodes <= 0 || pb.root.target >= static_cast<int>(pb.targets.size())) return {};
+  const Eigen::Vector2d& t = pb.targets[static_cast<size_t>(pb.root.target)];
+  const int tread = pb.checker->SurfaceAt({t.x(), t.y(), 0.0}).surface;
+  if (tread < 0 || (pb.root.stance.surface == tread && pb.root.swing.surface == tread)) return {};
+  const auto& solids = pb.checker->solids();
+  const auto stairs = std::find_if(solids.begin(), solids.end(), [&](const StepChecker::Solid& so) {
+    return so.cls == ObstacleClass::kStairs && 1000 * so.id + so.part == tread;
+  });
+  if (stairs == solids.end() || std::abs(WrapAngle(stairs->frame.yaw - pb.root.stance.pose.yaw)) > o.climb_max_yaw)
+    return {};
+  RobotModel straight = pb.robot;
+  std::vector<int> index;  // straight primitive -> the robot's
+  straight.primitives.clear();
+  for (size_t i = 0; i < pb.robot.primitives.size(); ++i)
+    if (const Primitive& p = pb.robot.primitives[i]; p.lateral == 0.0 && p.turn == 0.0)
+      straight.primitives.push_back(p), index.push_back(static_cast<int>(i));
+  if (straight.primitives.empty()) return {};
+  const PrimitiveGraph graph = BuildPrimitiveGraph(straight, {pb.root.last_length});
+  RefusalKeeper refusals;
+  StraightGraph g(pb, straight, graph, {Lane{}, tread}, o.climb_max_nodes, dl, refusals);
+  StraightBest best = SolveRatio(g, straight, pb.root.last_length, o);
+  *nodes += g.nodes();
+  for (PlannedStep& s : best.steps) s.primitive_index = index[static_cast<size_t>(s.primitive_index)];
+  return best;
+}
+
 // Weighted A* passes with decreasing weights (anytime, like ARA*): each pass orders by g + w h and
 // prunes by the incumbent's cost with the admissible g + h; the pass with w = 1 proves the optimum.
 // Heuristics are evaluated lazily: a child enters the open list with a cheap lower bound (exact X_mid,
@@ -1363,6 +1431,7 @@ PlanResult PlanGoal(Problem& pb, const PlanRequest& req, Deadline& dl) {
       best_reaches = true;
     }
   }
+  const StraightBest climb = Climb(pb, dl, &res.nodes_expanded);
   for (double w : o.heuristic_weights) {
     const bool guided = w > 1.0 && !fields.empty();
     pending.clear(), expanded.clear(), exact_nodes.clear(), closed.Clear(), heap.clear();
@@ -1481,6 +1550,15 @@ PlanResult PlanGoal(Problem& pb, const PlanRequest& req, Deadline& dl) {
     }
   }
   res.edges_checked = ex.checks();
+  // A search cut by the budget that reached no target: the climb beats its partial sequence (a search
+  // that finished proved its own optimum, as PlanStepsExhaustive does).
+  if (aborted && !best_reaches && !climb.steps.empty()) {
+    res.status = climb.complete ? PlanResult::Status::kFound : PlanResult::Status::kDeadline;
+    res.steps = climb.steps;
+    res.cost = climb.ratio;
+    res.reaches_target = false;
+    return res;
+  }
   if (!best_steps.empty()) {
     res.status = aborted ? PlanResult::Status::kDeadline : PlanResult::Status::kFound;
     if (aborted) res.refusal = refusals.best;
@@ -1639,6 +1717,8 @@ std::string PlannerOptions::Validate() const {
   if (!(corridor_margin >= 0) || !std::isfinite(corridor_margin)) return "planner: corridor_margin must be >= 0 m";
   if (deadline_check_interval < 1) return "planner: deadline_check_interval must be >= 1";
   if (max_nodes < 1) return "planner: max_nodes must be >= 1";
+  if (!(climb_max_yaw >= 0) || !std::isfinite(climb_max_yaw)) return "planner: climb_max_yaw must be finite and >= 0 rad";
+  if (climb_max_nodes < 0) return "planner: climb_max_nodes must be >= 0";
   if (!(key_quantum > 0) || key_quantum > 1e-3) return "planner: key_quantum must be in (0, 1e-3]";
   if (!(ratio_tolerance >= 0)) return "planner: ratio_tolerance must be >= 0";
   if (max_ratio_iterations < 1) return "planner: max_ratio_iterations must be >= 1";

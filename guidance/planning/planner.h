@@ -64,6 +64,14 @@ struct PlannerOptions {
   // (5 mm nearer) or a foot landing 3 mm long left the robot before the barrier with no step allowed.
   // The step taken is checked with the plain margins. 0: off.
   double step_over_slack = 0.02;
+  // Goal search, a climb: when the target stands on a staircase's tread and the stance foot heads within
+  // climb_max_yaw (rad) of the staircase's axis, the straight search of seed 001 (forward primitives
+  // only) looks for a sequence ending with both feet on that tread, in at most climb_max_nodes of the
+  // call's max_nodes. It is taken when the goal search, cut by the budget or the deadline, reaches no
+  // target: that search's partial sequences, ranked by a bound blind to treads, had set both feet at the
+  // front of a tread from which no step reaches the next. 0 nodes: off.
+  double climb_max_yaw = 0.15;
+  long climb_max_nodes = 1500;
   std::string Validate() const;
 };
 

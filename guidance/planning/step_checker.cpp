@@ -320,6 +320,14 @@ int StepChecker::InsideSolid(const Foothold& f, double tolerance) const {
   return -1;
 }
 
+std::optional<Refusal> StepChecker::CheckRise(const Foothold& stance, const Foothold& landing) const {
+  const double rise = std::abs(landing.z - stance.z);
+  if (rise > 1e-9 && rise > robot_.limits.max_rise + options_.limit_tolerance)
+    return Refusal{RefusalKind::kLimit, -1, "",
+                   "feet " + Fmt(rise) + " m apart in height, over max_rise " + Fmt(robot_.limits.max_rise) + " m"};
+  return std::nullopt;
+}
+
 StanceResult StepChecker::CheckStance(const Pose2& pose) const {
   StanceResult r;
   r.foothold = {pose, floor_z_, -1};
@@ -381,11 +389,6 @@ StanceResult StepChecker::CheckStance(const Pose2& pose) const {
 SwingResult StepChecker::CheckSwing(const Foothold& from, const Foothold& to, double clearance, bool from_placed) const {
   SwingResult r;
   const RobotLimits& lim = robot_.limits;
-  const double rise = std::abs(to.z - from.z);
-  if (rise > 1e-9 && rise > lim.max_rise + options_.limit_tolerance) {
-    r.refusal = {RefusalKind::kLimit, -1, "", "rise " + Fmt(rise) + " m over max_rise " + Fmt(lim.max_rise) + " m"};
-    return r;
-  }
   // A staircase is known from its front only (side views move none of its faces): a foot enters it
   // from in front of its first riser, never over its side, where a tread mapped short hides a higher one.
   if (to.surface >= 0 && (from.surface < 0 || from.surface / 1000 != to.surface / 1000)) {

@@ -9,6 +9,7 @@
 #include "guidance/planning/collision_world.h"
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -97,6 +98,9 @@ class StepChecker {
   // there now (not a planned foothold), and may lift straight up out of an obstacle's Delta_b (the map
   // moved after it was set down). Planned footholds keep the seed's Delta_b.
   SwingResult CheckSwing(const Foothold& from, const Foothold& to, double clearance, bool from_placed = false) const;
+  // max_rise (the largest stair rise the robot climbs) bounds the height between its feet once the swing
+  // foot is down: stepping from one tread past the next, the swing itself travels two rises.
+  std::optional<Refusal> CheckRise(const Foothold& stance, const Foothold& landing) const;
   // The surface under a point without margins (for the current feet, which stand wherever they stand).
   Foothold SurfaceAt(const Pose2& pose) const;
   // A foot whose rectangle overlaps the raw footprint of a solid that rises above its sole by more than

@@ -130,6 +130,29 @@ TEST(StepChecker, SwingOverBarrierNeedsClearanceAndRoom) {
   EXPECT_EQ(out.refusal.detail.find("passes over"), std::string::npos) << out.refusal.detail;
 }
 
+// max_rise (0.15 m) is the largest rise between the feet once the swing foot is down. Rises of 0.10 m:
+// from tread 1 to tread 3 the swing travels 0.20 m, and the foot standing on tread 2 is one rise from
+// either; from the floor to tread 2 the feet would stand 0.20 m apart.
+TEST(StepChecker, MaxRiseBoundsTheFeetsHeightApartNotTheSwingsTravel) {
+  const RobotModel j = Johnnie();
+  const StepChecker c({Stairs(5, 1.0, 0.0, 1.0, {{0.3, 0.10}, {0.3, 0.10}, {0.6, 0.10}})}, {}, j, {});
+  const Foothold floor = c.CheckStance({1.0 - 0.11 - 0.10, 0.1, 0.0}).foothold;
+  const Foothold tread1 = c.CheckStance({1.0 + 0.15, -0.1, 0.0}).foothold;
+  const Foothold tread2 = c.CheckStance({1.3 + 0.15, 0.1, 0.0}).foothold;
+  const Foothold tread3 = c.CheckStance({1.6 + 0.15, -0.1, 0.0}).foothold;
+  ASSERT_EQ(tread1.surface, 5000);
+  ASSERT_EQ(tread3.surface, 5002);
+  EXPECT_FALSE(c.CheckRise(tread2, tread3).has_value());
+  EXPECT_FALSE(c.CheckRise(tread2, tread1).has_value());
+  const SwingResult past = c.CheckSwing(tread1, tread3, 0.05);
+  EXPECT_TRUE(past.ok) << past.refusal.detail;
+  EXPECT_NEAR(past.apex_z, 0.30 + 0.05, 1e-9);
+  const auto apart = c.CheckRise(floor, tread2);
+  ASSERT_TRUE(apart.has_value());
+  EXPECT_EQ(apart->kind, RefusalKind::kLimit);
+  EXPECT_NE(apart->detail.find("max_rise"), std::string::npos) << apart->detail;
+}
+
 // A staircase is known from its front: a foot steps onto it from in front of its first riser, never over
 // its side (seen from the side, a tread mapped short hides a higher one: generated-johnnie-9 swung into
 // its top tread from beside it). Between its treads, and from them, the feet move as the climb needs.

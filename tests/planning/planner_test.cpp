@@ -274,6 +274,33 @@ TEST(Planner, JohnnieClimbsStairsOfUnequalRisesUnderANodeBudgetClosedLoop) {
   EXPECT_NEAR(w.stance_z, 0.219, 1e-9);
 }
 
+// Generated scene 26's staircase, with the map's uncertainty: the second tread leaves a foot 0.036 m
+// between the margins, too little for both feet on it (a step after a step of length 0 is at most
+// max_length_change = 0.25 m long, one to the next tread needs 0.27 m), so each foot goes one tread
+// past the other. The rises of two treads (0.095 + 0.109 m) exceed max_rise (0.15 m); the feet never
+// stand more than one rise apart. Under the headless node budget, from 2 m before the first riser.
+TEST(Planner, JohnnieClimbsStepOverStepWhereTwoRisesExceedMaxRiseClosedLoop) {
+  const auto robot = sim::LoadRobotModel("johnnie");
+  ASSERT_TRUE(robot) << robot.error;
+  Walker w{*robot.value};
+  w.options.max_nodes = 4000;
+  w.world = {Stairs(5, 2.0, 0.0, 1.162, {{0.332, 0.050}, {0.304, 0.095}, {0.334, 0.109}, {0.750, 0.057}})};
+  w.world[0].sigma_pos = 0.004, w.world[0].sigma_size = 0.002, w.world[0].sigma_yaw = 0.003;
+  w.goal_W = Eigen::Vector2d(2.0 + 0.332 + 0.304 + 0.334 + 0.375, 0.0);
+  w.area_W = Rect(-0.6, 4.0, -1.7, 1.7);
+  w.Init();
+  ASSERT_NO_FATAL_FAILURE(WalkToGoal(w, 30));
+  EXPECT_NEAR(w.stance_z, 0.311, 1e-9);
+  double most_apart = 0.0, longest_swing_rise = 0.0, prev_z = 0.0, prev_prev_z = 0.0;
+  for (const auto& s : w.executed_W) {
+    most_apart = std::max(most_apart, std::abs(s.z - prev_z));
+    longest_swing_rise = std::max(longest_swing_rise, s.z - prev_prev_z);
+    prev_prev_z = prev_z, prev_z = s.z;
+  }
+  EXPECT_LE(most_apart, robot.value->limits.max_rise);
+  EXPECT_GT(longest_swing_rise, robot.value->limits.max_rise);  // a swing from one tread past the next
+}
+
 // A tall box 0.8 m wide, 1.6 m ahead, the goal 6.5 m away, under the node budget of the headless runs
 // with johnnie's shipped primitives. Unguided, no pass completes and the call returns the partial
 // sequence that got closest by the bound: straight at the box, ending in front of it, where johnnie, with
