@@ -1294,7 +1294,7 @@ double BorderPenalty(const Eigen::Vector2d& p, const Polygon2& area, const Plann
 
 // A climb (PlannerOptions::climb_max_yaw): the straight search toward both feet on the tread holding
 // the target, along the stance foot's heading. Its steps index the robot's primitives.
-StraightBest Climb(Problem& pb, Deadline& dl, long* nodes) {
+StraightBest Climb(Problem& pb, Deadline& dl, PlanResult* res) {
   const PlannerOptions& o = pb.options;
   if (o.climb_max_nodes <= 0 || pb.root.target >= static_cast<int>(pb.targets.size())) return {};
   const Eigen::Vector2d& t = pb.targets[static_cast<size_t>(pb.root.target)];
@@ -1317,7 +1317,8 @@ StraightBest Climb(Problem& pb, Deadline& dl, long* nodes) {
   RefusalKeeper refusals;
   StraightGraph g(pb, straight, graph, {Lane{}, tread}, o.climb_max_nodes, dl, refusals);
   StraightBest best = SolveRatio(g, straight, pb.root.last_length, o);
-  *nodes += g.nodes();
+  res->nodes_expanded += g.nodes();
+  res->edges_checked += g.checks();
   for (PlannedStep& s : best.steps) s.primitive_index = index[static_cast<size_t>(s.primitive_index)];
   return best;
 }
@@ -1431,7 +1432,7 @@ PlanResult PlanGoal(Problem& pb, const PlanRequest& req, Deadline& dl) {
       best_reaches = true;
     }
   }
-  const StraightBest climb = Climb(pb, dl, &res.nodes_expanded);
+  const StraightBest climb = Climb(pb, dl, &res);
   for (double w : o.heuristic_weights) {
     const bool guided = w > 1.0 && !fields.empty();
     pending.clear(), expanded.clear(), exact_nodes.clear(), closed.Clear(), heap.clear();
@@ -1549,7 +1550,7 @@ PlanResult PlanGoal(Problem& pb, const PlanRequest& req, Deadline& dl) {
       break;
     }
   }
-  res.edges_checked = ex.checks();
+  res.edges_checked += ex.checks();
   // A search cut by the budget that reached no target: the climb beats its partial sequence (a search
   // that finished proved its own optimum, as PlanStepsExhaustive does).
   if (aborted && !best_reaches && !climb.steps.empty()) {

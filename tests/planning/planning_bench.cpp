@@ -133,6 +133,33 @@ void BM_JohnnieAroundBoxTo3mFirstPass(benchmark::State& state) {
 }
 BENCHMARK(BM_JohnnieAroundBoxTo3mFirstPass)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond);
 
+// One call under the headless node budget (4000) 1.0 m before generated scene 26's staircase, the goal on
+// its landing: argument 1 with the climb search (PlannerOptions::climb_max_nodes), 0 without.
+void BM_JohnnieBeforeStairsUnderTheBudget(benchmark::State& state) {
+  const RobotModel johnnie = Johnnie();
+  PlanRequest req;
+  req.stance = Foot::kLeft;
+  req.previous_step_length = 0.3;
+  req.obstacles = {testing::Stairs(5, 1.0, 0.0, 1.162, {{0.332, 0.050}, {0.304, 0.095}, {0.334, 0.109}, {0.750, 0.057}})};
+  req.obstacles[0].sigma_pos = 0.004, req.obstacles[0].sigma_size = 0.002, req.obstacles[0].sigma_yaw = 0.003;
+  req.goal = Eigen::Vector2d(1.0 + 0.332 + 0.304 + 0.334 + 0.375, 0.1);
+  req.goal_tolerance = 0.075;
+  req.area_F = {{-1, -1.7}, {3.5, -1.7}, {3.5, 1.7}, {-1, 1.7}};
+  PlannerOptions o;
+  o.max_nodes = 4000;
+  if (state.range(0) == 0) o.climb_max_nodes = 0;
+  PlanResult r;
+  for (auto _ : state) {
+    r = PlanSteps(req, johnnie, o);
+    benchmark::DoNotOptimize(r);
+  }
+  state.counters["nodes"] = static_cast<double>(r.nodes_expanded);
+  state.counters["steps"] = static_cast<double>(r.steps.size());
+  state.counters["top_z"] = r.steps.empty() ? 0.0 : r.steps.back().z;
+  state.counters["finished"] = r.status == PlanResult::Status::kFound;
+}
+BENCHMARK(BM_JohnnieBeforeStairsUnderTheBudget)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond);
+
 // The guide field a goal search builds per target: a generated scene's area (8.4 x 3.9 m) with two tall
 // boxes, at the default grid step.
 void BM_GuideField(benchmark::State& state) {
