@@ -108,7 +108,7 @@ struct PlanResult {
   enum class Status { kFound, kNominal, kDeadline, kBlocked, kInvalidInput };
   Status status = Status::kInvalidInput;
   std::vector<PlannedStep> steps;  // in order; empty when none
-  double cost = 0.0;       // straight: eq. (5) cost per distance; goal search: sum of k (+ heuristic at the horizon)
+  double cost = 0.0;       // straight and a climb: eq. (5) cost per distance; goal search: sum of k (+ heuristic at the horizon)
   long nodes_expanded = 0;
   long edges_checked = 0;  // collision checks made (stance + swing), cached ones not counted
   double planning_ms = 0.0;
