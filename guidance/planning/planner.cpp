@@ -306,6 +306,19 @@ bool FiniteObstacle(const Obstacle& o) {
 
 // ---------------------------------------------------------------------------------------------------------
 // Common set-up of one call.
+// The robot with only its primitives without side step or turn (straight walking); index, if given,
+// receives each kept primitive's index among the robot's.
+RobotModel StraightOnly(const RobotModel& robot, std::vector<int>* index = nullptr) {
+  RobotModel straight = robot;
+  straight.primitives.clear();
+  for (size_t i = 0; i < robot.primitives.size(); ++i)
+    if (const Primitive& p = robot.primitives[i]; p.lateral == 0.0 && p.turn == 0.0) {
+      straight.primitives.push_back(p);
+      if (index) index->push_back(static_cast<int>(i));
+    }
+  return straight;
+}
+
 struct Problem {
   const RobotModel& robot;
   const PlannerOptions& options;
@@ -326,10 +339,7 @@ struct Problem {
     if (goal_search) {
       active = &robot;
     } else {
-      straight_robot = robot;
-      straight_robot.primitives.clear();
-      for (const Primitive& p : robot.primitives)
-        if (p.lateral == 0.0 && p.turn == 0.0) straight_robot.primitives.push_back(p);
+      straight_robot = StraightOnly(robot);
       active = &straight_robot;
     }
     checker = std::make_unique<StepChecker>(req.obstacles, req.area_F, *active, o.check);
@@ -1306,12 +1316,8 @@ StraightBest Climb(Problem& pb, Deadline& dl, PlanResult* res) {
   });
   if (stairs == solids.end() || std::abs(WrapAngle(stairs->frame.yaw - pb.root.stance.pose.yaw)) > o.climb_max_yaw)
     return {};
-  RobotModel straight = pb.robot;
   std::vector<int> index;  // straight primitive -> the robot's
-  straight.primitives.clear();
-  for (size_t i = 0; i < pb.robot.primitives.size(); ++i)
-    if (const Primitive& p = pb.robot.primitives[i]; p.lateral == 0.0 && p.turn == 0.0)
-      straight.primitives.push_back(p), index.push_back(static_cast<int>(i));
+  const RobotModel straight = StraightOnly(pb.robot, &index);
   if (straight.primitives.empty()) return {};
   const PrimitiveGraph graph = BuildPrimitiveGraph(straight, {pb.root.last_length});
   RefusalKeeper refusals;
@@ -1432,7 +1438,8 @@ PlanResult PlanGoal(Problem& pb, const PlanRequest& req, Deadline& dl) {
       best_reaches = true;
     }
   }
-  const StraightBest climb = Climb(pb, dl, &res);
+  // Not searched when the previous plan still reaches the target: the climb could not be taken.
+  const StraightBest climb = best_reaches ? StraightBest{} : Climb(pb, dl, &res);
   for (double w : o.heuristic_weights) {
     const bool guided = w > 1.0 && !fields.empty();
     pending.clear(), expanded.clear(), exact_nodes.clear(), closed.Clear(), heap.clear();

@@ -322,7 +322,7 @@ int StepChecker::InsideSolid(const Foothold& f, double tolerance) const {
 
 std::optional<Refusal> StepChecker::CheckRise(const Foothold& stance, const Foothold& landing) const {
   const double rise = std::abs(landing.z - stance.z);
-  if (rise > 1e-9 && rise > robot_.limits.max_rise + options_.limit_tolerance)
+  if (rise > robot_.limits.max_rise + options_.limit_tolerance)
     return Refusal{RefusalKind::kLimit, -1, "",
                    "feet " + Fmt(rise) + " m apart in height, over max_rise " + Fmt(robot_.limits.max_rise) + " m"};
   return std::nullopt;
