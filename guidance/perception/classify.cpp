@@ -308,6 +308,22 @@ Profile BuildProfile(const View& view, const Segments& S, const std::vector<Floo
   return P;
 }
 
+// How far the top tread of profile P runs on in the image from its front, along P's normal through
+// the point mid_d along its side (m, at most max_depth): where it leaves the image.
+double SeenTreadDepth(const View& view, const Profile& P, double mid_d, double max_depth) {
+  const Eigen::Vector2d p0 = mid_d * P.d + (P.off + P.t.back()) * P.nrm;
+  auto inside = [&](double s) {
+    const Eigen::Vector2d p = p0 + s * P.nrm;
+    const auto m = view.ProjectF({p.x(), p.y(), P.z.back()});
+    return m && m->x() >= 0 && m->y() >= 0 && m->x() <= view.K.width - 1 && m->y() <= view.K.height - 1;
+  };
+  if (!inside(0.0)) return 0.0;
+  if (inside(max_depth)) return max_depth;
+  double a = 0.0, b = max_depth;
+  for (int k = 0; k < 20; ++k) (inside(0.5 * (a + b)) ? a : b) = 0.5 * (a + b);
+  return a;
+}
+
 // Kasa circle fit to floor points; returns false when degenerate.
 bool FitCircle(const std::vector<Eigen::Vector2d>& pts, Eigen::Vector2d& c, double& r) {
   if (pts.size() < 3) return false;
@@ -602,6 +618,18 @@ std::vector<ObjectModel> ClassifyObjects(const SceneAnalysis& scene, const Camer
       if (!extent_known || !P->complete) ob.fully_visible = false;
       if (!P->complete && so.touches_border) T = std::max(T, std::min(hi - lo, o.unseen_depth_m));
       T = std::max(T, o.min_depth_m);
+      // Two risers or more and no edge above the last tread's front: a staircase whose top tread runs
+      // on out of the image, not a box (a box's face has no tread fronts across it). The tread is as
+      // deep as the image shows it, at most unseen_depth_m: a lower bound, the view partly seen.
+      bool cut_top = false;
+      if (!P->complete && !P->interrupted && P->Steps() >= 2 && near_z <= base_z) {
+        const double seen = SeenTreadDepth(view, *P, 0.5 * (lo + hi), o.max_length_m);
+        if (seen >= o.min_depth_m) {
+          cut_top = true;
+          T = std::max(T, P->t.back() + std::min(seen, o.unseen_depth_m));
+          ob.fully_visible = false;
+        }
+      }
       double off = P->off;
       if (near_z > base_z) {
         // Unmeasured hidden foot: the face may stand anywhere from here to where its top is at near_z.
@@ -622,7 +650,7 @@ std::vector<ObjectModel> ClassifyObjects(const SceneAnalysis& scene, const Camer
       bool rises_ok = true;
       for (int k = 0; k < steps; ++k)
         rises_ok = rises_ok && (P->z[k] - (k ? P->z[k - 1] : 0.0)) <= lim.max_rise;
-      const bool is_stairs = P->complete && rises_ok && (steps >= 2 || (steps == 1 && T >= robot.foot.length));
+      const bool is_stairs = (P->complete || cut_top) && rises_ok && (steps >= 2 || (steps == 1 && T >= robot.foot.length));
       if (is_stairs && (steps >= 2 || Hgt > lim.max_step_over_height || std::min(T, width) > lim.max_step_over_length)) {
         ob.cls = ObstacleClass::kStairs;
         ob.pose = {centre.x(), centre.y(), std::atan2(P->nrm.y(), P->nrm.x())};
@@ -675,7 +703,9 @@ std::vector<ObjectModel> ClassifyObjects(const SceneAnalysis& scene, const Camer
     // Seed 000, 3.B: an object is a closed chain inside the walking area; one reaching the image edge
     // without any measured height cannot be told from the floor's edge.
     const double range = (ob.pose.p() - view.c_F.head<2>()).norm() - 0.5 * side_min;
-    const bool edge_like = side_max > o.max_footprint_m || (so.touches_border && !height_known && !so.base_hidden);
+    // A staircase's profile is its own evidence, and four treads with a landing run past 2 m.
+    const double footprint_max = ob.cls == ObstacleClass::kStairs ? o.max_length_m : o.max_footprint_m;
+    const bool edge_like = side_max > footprint_max || (so.touches_border && !height_known && !so.base_hidden);
     // Both sides short: a speck of some other object's edge, whatever height it was given.
     const bool speck = side_max < o.min_object_side_m;
     if (edge_like || speck || (side_min < o.min_footprint_m && !height_known) || range > o.max_range_m) {

@@ -20,6 +20,8 @@ std::string SceneOptions::Validate() const {
   if (!(free_simplify_m >= 0)) return "free_simplify_m: must be >= 0";
   if (!(boundary_probe_px > 0)) return "boundary_probe_px: must be > 0";
   if (!(g_margin_px >= 0)) return "g_margin_px: must be >= 0";
+  if (!(upper_edge_band_px >= 0)) return "upper_edge_band_px: must be >= 0";
+  if (!(upper_edge_overhang_px >= 0)) return "upper_edge_overhang_px: must be >= 0";
   if (!(join_px > 0)) return "join_px: must be > 0";
   if (max_chain_depth < 0) return "max_chain_depth: must be >= 0";
   if (!(vertical_probe_m > 0)) return "vertical_probe_m: must be > 0";
@@ -250,6 +252,55 @@ SceneAnalysis AnalyseScene(const Segments& segments, const CameraIntrinsics& K, 
     sa.objects.push_back(std::move(obj));
   }
 
+  // A chain just above another, within its columns but for a few pixels at its ends, is no base: the
+  // lowest in a column only where it pokes out past the end of the edge below, it is that object's upper
+  // edge (a low riser's top, 8 px above its foot from 1.7 m). Taken for a base of its own, it was lost to
+  // the object below, whose next edge then read as the riser's top, 0.37 m high.
+  {
+    auto span = [&](const std::vector<int>& ch) {
+      double lo = 1e18, hi = -1e18;
+      for (int i : ch) lo = std::min({lo, S[i].a.x(), S[i].b.x()}), hi = std::max({hi, S[i].a.x(), S[i].b.x()});
+      return std::pair{lo, hi};
+    };
+    auto v_below = [&](const std::vector<int>& ch, double u) -> std::optional<double> {
+      for (int i : ch)
+        if (u >= std::min(S[i].a.x(), S[i].b.x()) && u <= std::max(S[i].a.x(), S[i].b.x()) && S[i].a.x() != S[i].b.x())
+          return VAt(S[i], u);
+      return std::nullopt;
+    };
+    std::vector<char> gone(sa.objects.size(), 0);
+    for (size_t b = 0; b < sa.objects.size(); ++b) {
+      const auto [blo, bhi] = span(sa.objects[b].base);
+      if (bhi - blo <= 2 * o.upper_edge_overhang_px) continue;
+      for (size_t a = 0; a < sa.objects.size(); ++a) {
+        if (a == b || gone[a]) continue;
+        const auto [alo, ahi] = span(sa.objects[a].base);
+        if (std::max(0.0, alo - blo) + std::max(0.0, bhi - ahi) > o.upper_edge_overhang_px) continue;
+        int inside = 0;
+        bool above = true;
+        for (int i : sa.objects[b].base)
+          for (int k = 0; k <= 8 && above; ++k) {
+            const Eigen::Vector2d p = S[i].a + (S[i].b - S[i].a) * (k / 8.0);
+            const auto v = v_below(sa.objects[a].base, p.x());
+            if (!v) continue;
+            ++inside;
+            above = p.y() < *v && *v - p.y() <= o.upper_edge_band_px;
+          }
+        if (!above || inside == 0) continue;
+        SceneObject& below = sa.objects[a];
+        below.edges.insert(below.edges.end(), sa.objects[b].base.begin(), sa.objects[b].base.end());
+        below.touches_border = below.touches_border || sa.objects[b].touches_border;
+        for (int i : sa.objects[b].base) sa.labels[i] = SegmentLabel::kObject;
+        gone[b] = 1;
+        break;
+      }
+    }
+    std::vector<SceneObject> kept;
+    for (size_t i = 0; i < sa.objects.size(); ++i)
+      if (!gone[i]) kept.push_back(std::move(sa.objects[i]));
+    sa.objects = std::move(kept);
+  }
+
   // Faces hanging below a chain: an image vertical (eq. (4)) whose upper end lies on the chain and whose
   // lower end reaches the image bottom. Only the floor can lie below a base edge, so such a chain is the
   // top of a face cut by the image's edge.
@@ -302,7 +353,9 @@ SceneAnalysis AnalyseScene(const Segments& segments, const CameraIntrinsics& K, 
     };
     // E_i: chains of other segments joined to E*_i by a common endpoint (or a T-junction) and wholly
     // inside G_i; breadth first, limited depth.
-    std::vector<int> frontier = obj.base, members = obj.base;
+    std::vector<int> frontier = obj.base;
+    frontier.insert(frontier.end(), obj.edges.begin(), obj.edges.end());  // upper edges taken from E above
+    std::vector<int> members = frontier;
     for (int depth = 0; depth < o.max_chain_depth && !frontier.empty(); ++depth) {
       std::vector<int> next;
       for (int j = 0; j < n; ++j) {

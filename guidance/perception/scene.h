@@ -26,8 +26,14 @@ struct SceneOptions {
   double boundary_max_gray = 70.0; // beyond a walking-area edge lies the black band: mean gray below this
   double boundary_probe_px = 2.5;  // how far beyond the edge the band is sampled
   double g_margin_px = 8.0;        // tolerance of the "inside G_i" test
+  // A chain lying above another by at most upper_edge_band_px, within its columns but for at most
+  // upper_edge_overhang_px at its ends, is that object's upper edge (a low riser's top), not a base.
+  double upper_edge_band_px = 40.0;
+  double upper_edge_overhang_px = 12.0;
   double join_px = 10.0;           // an edge inside G_i joins E_i when it ends this close to a member (corner or T-junction)
-  int max_chain_depth = 8;         // length limit of the edge chains grown into E_i (seed 000, 3.B)
+  // Length limit of the edge chains grown into E_i (seed 000, 3.B). A staircase's top far edge lies two
+  // corners per step above its base (a riser's side, a tread's): nine for four steps.
+  int max_chain_depth = 16;
   double vertical_probe_m = 0.05;  // height step used to find the image direction of the vertical
   double vertical_angle_rad = 0.05;  // segments this close to the image vertical (eq. (4)) never enter E
   CornerOptions corners;

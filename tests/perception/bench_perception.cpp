@@ -257,6 +257,70 @@ void BM_FLD(benchmark::State& st) {
 }
 BENCHMARK(BM_FLD)->Unit(benchmark::kMillisecond);
 
+// Random staircases as the scenario generator makes them (2-4 steps, treads 0.3-0.4 m and a top tread
+// 0.7-0.9 m deep, rises 4-12 cm, 0.9-1.4 m wide, gray 40-120), 1-4 m ahead, turned up to 10 degrees,
+// seen in one frame with the camera tilted from looking at the first riser to 12 degrees lower (its
+// top then often cut by the image's edge). Read whole: the class, every step and its rise within 1 cm;
+// read partly: a staircase flagged partly seen with its first steps right; misread: anything else
+// (a go-around box in front of the stairs keeps the robot off them).
+void PrintStairsTable(int trials) {
+  std::mt19937 rng(4242);
+  std::uniform_real_distribution<double> U(0, 1);
+  struct Band {
+    const char* name;
+    double lo, hi;
+    int n = 0, whole = 0, partly = 0, misread = 0;
+    std::vector<double> dist_err;
+  } bands[] = {{"< 2 m", 0.0, 2.0}, {"2-3 m", 2.0, 3.0}, {"3-4 m", 3.0, 4.0}};
+  const auto robot = Johnnie();
+  for (int t = 0; t < trials; ++t) {
+    std::vector<guidance::StairStep> steps(2 + static_cast<int>(3 * U(rng)) % 3);
+    for (size_t k = 0; k < steps.size(); ++k)
+      steps[k] = {k + 1 == steps.size() ? 0.7 + 0.2 * U(rng) : 0.3 + 0.1 * U(rng), 0.04 + 0.08 * U(rng)};
+    const double d = 1.0 + 3.0 * U(rng), y = -0.3 + 0.6 * U(rng), yaw = -10 + 20 * U(rng);
+    const double width = 0.9 + 0.5 * U(rng);
+    auto g = EmptyArea();
+    Add(g, Stairs(d, y, yaw, width, steps, 40 + static_cast<int>(80 * U(rng))));
+    guidance::Obstacle truth;  // the footprint, for the distance to its nearest point
+    for (const auto& st : steps) truth.length += st.depth;
+    truth.width = width;
+    const double c = std::cos(guidance::DegToRad(yaw)), sn = std::sin(guidance::DegToRad(yaw));
+    truth.pose = {d + 0.5 * truth.length * c, y + 0.5 * truth.length * sn, guidance::DegToRad(yaw)};
+    const double true_d = gp::BaseDistance(truth);
+    const double tilt = guidance::RadToDeg(std::atan2(1.7, d)) + 12 * U(rng);
+    const gp::Observation obs = gp::Perceive(Render(g, CameraPose(1.7, tilt), 9000 + t), robot, gp::PerceptionOptions{});
+    Band* b = nullptr;
+    for (auto& bb : bands)
+      if (true_d >= bb.lo && true_d < bb.hi) b = &bb;
+    if (!b) continue;
+    ++b->n;
+    const guidance::Obstacle* best = nullptr;
+    for (const auto& o : obs.obstacles)
+      if (!best || gp::BaseDistance(o) < gp::BaseDistance(*best)) best = &o;
+    const bool stairs = best && best->cls == guidance::ObstacleClass::kStairs && !best->steps.empty();
+    auto rises_ok = [&](size_t n) {
+      for (size_t k = 0; k < n; ++k)
+        if (std::abs(best->steps[k].rise - steps[k].rise) > 0.01) return false;
+      return true;
+    };
+    if (stairs && best->fully_visible && best->steps.size() == steps.size() && rises_ok(steps.size())) {
+      ++b->whole;
+    } else if (stairs && !best->fully_visible && best->steps.size() <= steps.size() && rises_ok(best->steps.size())) {
+      ++b->partly;
+    } else {
+      ++b->misread;
+    }
+    if (stairs) b->dist_err.push_back(std::abs(gp::BaseDistance(*best) - true_d));
+  }
+  std::printf("\nStaircases, one frame each (%d random, the camera tilted down to 12 deg past the first riser):\n", trials);
+  std::printf("%-8s %5s %7s %7s %8s %16s\n", "band", "n", "whole", "partly", "misread", "dist err p95 m");
+  for (auto& b : bands) {
+    std::sort(b.dist_err.begin(), b.dist_err.end());
+    const double p95 = b.dist_err.empty() ? -1.0 : b.dist_err[static_cast<size_t>(0.95 * (b.dist_err.size() - 1))];
+    std::printf("%-8s %5d %7d %7d %8d %16.4f\n", b.name, b.n, b.whole, b.partly, b.misread, p95);
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -267,6 +331,7 @@ int main(int argc, char** argv) {
   if (const char* e = std::getenv("WALKGUIDE_ACCURACY_TRIALS")) trials = std::atoi(e);
   PrintAccuracyTable(trials, true);
   PrintAccuracyTable(trials, false);
+  PrintStairsTable(3 * trials);
   benchmark::RunSpecifiedBenchmarks();
   return 0;
 }

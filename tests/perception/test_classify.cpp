@@ -142,6 +142,74 @@ TEST(Classify, StaircaseOfThreeSteps) {
   EXPECT_NEAR(std::abs(guidance::WrapAngle(o.pose.yaw)), 0.0, 0.02);  // climbs along +x
 }
 
+// Four steps seen from 1.9 m (generated-johnnie-2018). From above, with the top tread running on out
+// of the image, no far edge closes the profile: it was read as a go-around box 0.43 m high, and the
+// robot walked along the staircase's side. Its tread fronts make it a staircase: the four steps as they
+// are, the last tread's depth a lower bound, the view flagged partly seen. Seen whole, the top tread's
+// far edge is nine corners from the base, and E_i's chains stopped at eight: the same misread.
+TEST(Classify, AFourStepStaircaseIsAStaircaseWholeOrWithItsTopCutByTheImage) {
+  const std::vector<guidance::StairStep> steps{{0.319, 0.117}, {0.308, 0.095}, {0.317, 0.102}, {0.775, 0.112}};
+  auto g = EmptyArea();
+  Add(g, Stairs(1.9, 0.0, 0, 1.39, steps));
+  for (const double tilt : {30.0, 42.0}) {  // the top tread's far edge 2 degrees inside the image, 2 outside
+    const bool whole = tilt < 40;
+    for (const std::uint64_t seed : {1, 2, 3}) {
+      const gp::Observation obs = gp::Perceive(Render(g, CameraPose(1.7, tilt), seed), Johnnie(), gp::PerceptionOptions{});
+      ASSERT_EQ(obs.obstacles.size(), 1u) << tilt << " " << seed;
+      const auto& o = obs.obstacles[0];
+      const std::string at = std::to_string(tilt) + " " + std::to_string(seed) + " " + obs.models[0].note;
+      EXPECT_EQ(o.cls, guidance::ObstacleClass::kStairs) << at;
+      EXPECT_EQ(o.fully_visible, whole) << at;
+      ASSERT_EQ(o.steps.size(), 4u) << at;
+      for (size_t i = 0; i < 4; ++i) EXPECT_NEAR(o.steps[i].rise, steps[i].rise, 0.005) << at << " " << i;
+      for (size_t i = 0; i < 3; ++i) EXPECT_NEAR(o.steps[i].depth, steps[i].depth, 0.01) << at << " " << i;
+      if (whole) {
+        EXPECT_NEAR(o.steps[3].depth, steps[3].depth, 0.01) << at;
+      } else {
+        EXPECT_GT(o.steps[3].depth, 0.1) << at;
+        EXPECT_LT(o.steps[3].depth, steps[3].depth) << at;  // a lower bound
+      }
+      EXPECT_NEAR(gp::BaseDistance(o), 1.9, 0.01) << at;
+    }
+  }
+}
+
+// Risers 4.5 to 6 cm high seen from 1.7 m (generated-johnnie-8, step 15): the first riser is a band 8 px
+// tall, and under the noise its top edge ran a few pixels past the end of its foot. The lowest segment
+// in those columns, the top edge became the base of an object of its own, lost to the staircase, whose
+// next edge then read as a riser's top 0.37 m high: a go-around box before the stairs. It is the
+// staircase's edge.
+TEST(Classify, ALowRisersTopEdgeStaysWithItsStaircase) {
+  const std::vector<guidance::StairStep> steps{{0.393, 0.0457}, {0.320, 0.0451}, {0.758, 0.0596}};
+  auto g = EmptyArea();
+  Add(g, Stairs(1.63, -0.74, -1.8, 1.06, steps, 118));
+  gp::PerceptionOptions apart;
+  apart.scene.upper_edge_band_px = 0;  // the top edge may be a base of its own
+  Eigen::Isometry3d X_FC;  // the frame's measured camera pose
+  X_FC.matrix() << -0.14907974510808872, -0.6758006372362874, 0.7218509044875785, 0.03880769297522502,
+      -0.9888250966654631, 0.1015934760064998, -0.1091040505089256, -0.09750988528887894,
+      0.0003972443136629929, -0.7300494944481125, -0.6833941599494471, 1.7, 0, 0, 0, 1;
+  int misread_apart = 0, cases = 0;
+  for (std::uint64_t seed = 1; seed <= 12; ++seed) {
+    const guidance::Frame f = Render(g, X_FC, seed);
+    ++cases;
+    const auto a = gp::Perceive(f, Johnnie(), apart);
+    misread_apart += a.obstacles.size() != 1 || a.obstacles[0].cls != guidance::ObstacleClass::kStairs;
+    const gp::Observation obs = gp::Perceive(f, Johnnie(), gp::PerceptionOptions{});
+    ASSERT_EQ(obs.obstacles.size(), 1u) << seed;
+    const auto& o = obs.obstacles[0];
+    EXPECT_EQ(o.cls, guidance::ObstacleClass::kStairs) << seed << " " << obs.models[0].note;
+    ASSERT_EQ(o.steps.size(), 3u) << seed << " " << obs.models[0].note;
+    for (size_t i = 0; i < 3; ++i) EXPECT_NEAR(o.steps[i].rise, steps[i].rise, 0.005) << seed << " " << i;
+    for (size_t i = 0; i < 2; ++i) EXPECT_NEAR(o.steps[i].depth, steps[i].depth, 0.01) << seed << " " << i;
+    // The top tread's far edge is often not joined to the staircase's edges (its left end lies beyond
+    // G_i's side): then its depth is a lower bound.
+    if (o.fully_visible) EXPECT_NEAR(o.steps[2].depth, steps[2].depth, 0.01) << seed;
+    else EXPECT_LT(o.steps[2].depth, steps[2].depth) << seed;
+  }
+  EXPECT_GE(misread_apart, 2) << misread_apart << " of " << cases;  // the premise (3 of the 12)
+}
+
 TEST(Classify, StairsTooHighForBartAreGoAround) {
   const gp::Observation obs = See(Stairs(1.5, 0.0, 0, 1.0, {{0.3, 0.06}, {0.3, 0.06}, {0.6, 0.06}}), 1.0, 30);
   ASSERT_EQ(obs.obstacles.size(), 1u);
