@@ -485,7 +485,10 @@ SwingResult StepChecker::CheckSwing(const Foothold& from, const Foothold& to, do
         SweepPose p0 = lerp(static_cast<double>(k) / pieces), p1 = lerp(static_cast<double>(k + 1) / pieces);
         const double mid_yaw = 0.5 * (p0.yaw + p1.yaw);
         p0.yaw = p1.yaw = mid_yaw;
-        const CollisionWorld& world = i == 0 && start_in_margin ? *raw_world_ : *world_;
+        // A lift straight up moves toward nothing: only an obstacle over the sole itself can meet it, so
+        // it is checked against the raw solids (the margins' 3D collision skin had kept a trailing foot
+        // a few mm from a barrier's margin on the floor: no step left, straddling it).
+        const CollisionWorld& world = i == 0 && (start_in_margin || vertical_lift) ? *raw_world_ : *world_;
         const SweepHit hit = world.SweepSegment(p0, p1, 0.5 * robot_.foot.length + grow,
                                                   0.5 * robot_.foot.width + grow, robot_.foot.height);
         if (hit.hit)

@@ -234,6 +234,21 @@ TEST(StepChecker, AFootAlreadyAtABarrierLiftsStraightUpOutOfIt) {
   EXPECT_NEAR(r.apex_z, 0.08 + 0.13, 1e-12);
 }
 
+// The trailing foot set down just outside a barrier's margin, its toe 1 mm from it (johnnie-low-barrier,
+// noise seed 1, the barrier yawed 19.6 degrees): it may stand there, but Bullet's collision skin around
+// the enlarged barrier reaches over its toe. Its lift straight up met that skin, so no swing was left
+// and the robot stood straddling the barrier. Straight up moves toward nothing: the raw barrier decides.
+TEST(StepChecker, AFootJustOutsideABarriersMarginLiftsStraightUp) {
+  const RobotModel j = Johnnie();
+  const StepChecker c({Box(3, ObstacleClass::kStepOver, 0.3, 0.0, 0.0, 0.04, 0.8, 0.08)}, {}, j, {});
+  double x = 0.3 - 0.02 - 0.11;  // the toe at the barrier's face: walk back to the margin's edge
+  while (!c.CheckStance({x, 0.0, 0.0}).ok) x -= 0.0005;
+  const Foothold behind{{x, 0.0, 0.0}, 0.0, -1};
+  ASSERT_LT(0.3 - 0.02 - (x + 0.11), 0.05);  // within a few cm of the barrier
+  const SwingResult r = OnlyThePlacedFootLiftsStraightUp(c, behind, {{0.58, 0.0, 0.0}, 0.0, -1}, 0.13);
+  EXPECT_NEAR(r.apex_z, 0.08 + 0.13, 1e-12);
+}
+
 // A foot that stands within a box's margin (eps1 = 0.02; the map moved the box after the foot was set
 // down) may lift out of it: away from the box the swing passes, its lift checked against the raw box.
 // Toward the box or landing in the margin it is refused as ever.
