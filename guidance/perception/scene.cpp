@@ -289,6 +289,7 @@ SceneAnalysis AnalyseScene(const Segments& segments, const CameraIntrinsics& K, 
         if (!above || inside == 0) continue;
         SceneObject& below = sa.objects[a];
         below.edges.insert(below.edges.end(), sa.objects[b].base.begin(), sa.objects[b].base.end());
+        below.edges.insert(below.edges.end(), sa.objects[b].edges.begin(), sa.objects[b].edges.end());
         below.touches_border = below.touches_border || sa.objects[b].touches_border;
         for (int i : sa.objects[b].base) sa.labels[i] = SegmentLabel::kObject;
         gone[b] = 1;
