@@ -703,9 +703,11 @@ std::vector<ObjectModel> ClassifyObjects(const SceneAnalysis& scene, const Camer
     // Seed 000, 3.B: an object is a closed chain inside the walking area; one reaching the image edge
     // without any measured height cannot be told from the floor's edge.
     const double range = (ob.pose.p() - view.c_F.head<2>()).norm() - 0.5 * side_min;
-    // A staircase's profile is its own evidence, and four treads with a landing run past 2 m.
-    const double footprint_max = ob.cls == ObstacleClass::kStairs ? o.max_length_m : o.max_footprint_m;
-    const bool edge_like = side_max > footprint_max || (so.touches_border && !height_known && !so.base_hidden);
+    // A staircase's profile is its own evidence along the climb: four treads and a landing run past 2 m.
+    // Across, it is as wide as anything else (a base run on along the floor's edge had made one 2.1 m).
+    const bool too_large = ob.cls == ObstacleClass::kStairs ? ob.length > o.max_length_m || ob.width > o.max_footprint_m
+                                                            : side_max > o.max_footprint_m;
+    const bool edge_like = too_large || (so.touches_border && !height_known && !so.base_hidden);
     // Both sides short: a speck of some other object's edge, whatever height it was given.
     const bool speck = side_max < o.min_object_side_m;
     if (edge_like || speck || (side_min < o.min_footprint_m && !height_known) || range > o.max_range_m) {
