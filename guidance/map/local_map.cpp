@@ -365,6 +365,14 @@ MapUpdateStats LocalMap::Update(const MapObservation& obs) {
       if (std::abs(dyaw) > kPi / 2) a.pose.yaw = WrapAngle(a.pose.yaw + kPi);
       dyaw = WrapAngle(a.pose.yaw - t.pose.yaw);
     }
+    // Standing on a settled staircase, the camera sees its upper steps close up and from above, and the
+    // heights read so had moved its top 2.2 cm above the sole standing on it (generated-johnnie-2132): the
+    // feet fit it now (FitStairsToFeet), the views only confirm it.
+    if (best_riser >= 0 && s.full_views >= options_.settled_views && t.z < -options_.stand_z_tolerance) {
+      --stats.fused;
+      ++stats.confirmed;
+      continue;
+    }
     if (best_riser >= 0) {
       if (FuseStairs(a, static_cast<size_t>(best_riser), &t, &s)) {
         s.class_weight[cls_index] += vote;

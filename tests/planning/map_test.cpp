@@ -517,6 +517,37 @@ TEST(LocalMap, AWallPieceOnASettledStaircaseIsAnEarlierViewOfIt) {
   EXPECT_EQ(map.obstacles()[1].cls, ObstacleClass::kStairs);
 }
 
+// Standing on a settled staircase, the camera sees its upper steps close up and from above: heights read
+// so had moved its top 2.2 cm above the sole standing on it (generated-johnnie-2132), and the map then
+// contradicted the feet. Such views confirm it; from the floor the same view still measures its rises.
+TEST(LocalMap, ViewsFromOnASettledStaircaseDoNotChangeItsProfile) {
+  Obstacle higher = ThreeStepStairs();
+  for (auto& st : higher.steps) st.rise = 0.07;
+  higher.height = 0.21;
+  for (const bool on_it : {false, true}) {
+    LocalMap map;
+    Settle(map, ThreeStepStairs(), Rect(0.1, 4, -1.5, 1.5));
+    Obstacle view = higher;
+    if (on_it) {
+      map.MoveToNextFoot({{1.45, 0.0, 0.0}, 0.12});  // onto tread 2
+      view.pose.x -= 1.45, view.z = -0.12;
+    }
+    MapObservation b;
+    b.visible_F = on_it ? Rect(-1.4, 2.5, -1.5, 1.5) : Rect(0.1, 4, -1.5, 1.5);
+    b.obstacles = {view};
+    const MapUpdateStats st = map.Update(b);
+    ASSERT_EQ(map.obstacles().size(), 1u) << on_it;
+    const Obstacle& t = map.obstacles()[0];
+    if (on_it) {
+      EXPECT_EQ(st.confirmed, 1);
+      for (const auto& k : t.steps) EXPECT_NEAR(k.rise, 0.06, 1e-12);
+      EXPECT_NEAR(t.z, -0.12, 1e-12);
+    } else {
+      EXPECT_GT(t.steps[0].rise, 0.061);  // fused toward the view's 7 cm
+    }
+  }
+}
+
 // Views of a staircase misread before it settled, seen whole and no higher than its top: the square
 // around steps taken for a round thing (1.77 m wide and 7 cm high, larger than the staircase), a
 // tread's front edge taken for a barrier. Once the staircase is settled they go (in 35 of the 46
