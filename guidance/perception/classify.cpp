@@ -623,10 +623,10 @@ std::vector<ObjectModel> ClassifyObjects(const SceneAnalysis& scene, const Camer
       // deep as the image shows it, at most unseen_depth_m: a lower bound, the view partly seen.
       bool cut_top = false;
       if (!P->complete && !P->interrupted && P->Steps() >= 2 && near_z <= base_z) {
-        const double seen = SeenTreadDepth(view, *P, 0.5 * (lo + hi), o.max_length_m);
+        const double seen = SeenTreadDepth(view, *P, 0.5 * (lo + hi), o.unseen_depth_m);
         if (seen >= o.min_depth_m) {
           cut_top = true;
-          T = std::max(T, P->t.back() + std::min(seen, o.unseen_depth_m));
+          T = std::max(T, P->t.back() + seen);
           ob.fully_visible = false;
         }
       }

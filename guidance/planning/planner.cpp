@@ -1321,7 +1321,7 @@ StraightBest Climb(Problem& pb, Deadline& dl, PlanResult* res) {
   if (straight.primitives.empty()) return {};
   const PrimitiveGraph graph = BuildPrimitiveGraph(straight, {pb.root.last_length});
   RefusalKeeper refusals;
-  StraightGraph g(pb, straight, graph, {Lane{}, tread}, o.climb_max_nodes, dl, refusals);
+  StraightGraph g(pb, straight, graph, {Lane{}, tread}, std::min(o.climb_max_nodes, o.max_nodes), dl, refusals);
   StraightBest best = SolveRatio(g, straight, pb.root.last_length, o);
   res->nodes_expanded += g.nodes();
   res->edges_checked += g.checks();

@@ -274,7 +274,7 @@ void PrintStairsTable(int trials) {
   } bands[] = {{"< 2 m", 0.0, 2.0}, {"2-3 m", 2.0, 3.0}, {"3-4 m", 3.0, 4.0}};
   const auto robot = Johnnie();
   for (int t = 0; t < trials; ++t) {
-    std::vector<guidance::StairStep> steps(2 + static_cast<int>(3 * U(rng)) % 3);
+    std::vector<guidance::StairStep> steps(2 + static_cast<int>(3 * U(rng)));  // 2 to 4
     for (size_t k = 0; k < steps.size(); ++k)
       steps[k] = {k + 1 == steps.size() ? 0.7 + 0.2 * U(rng) : 0.3 + 0.1 * U(rng), 0.04 + 0.08 * U(rng)};
     const double d = 1.0 + 3.0 * U(rng), y = -0.3 + 0.6 * U(rng), yaw = -10 + 20 * U(rng);
