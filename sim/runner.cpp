@@ -267,14 +267,14 @@ struct Runner::Impl {
     result.footholds.push_back(f);
     if (approach) {
       // Signed error along the walking direction: where the toe landed relative to the true near
-      // edge, minus where it was meant to land relative to the estimated edge (seed 000 Fig. 8).
+      // edge, minus where it was meant to land relative to the estimated edge (seed 000 Fig. 8). Both
+      // gaps are taken straight ahead of the toe: to the nearest corner of a 1.2 m wide riser, a foot
+      // landing turned by 0.7 deg had counted as 7 mm off.
       for (const auto& o : world->obstacles()) {
         if (o.id != approach->obstacle) continue;
         const Eigen::Vector2d dir(std::cos(out.landed.pose.yaw), std::sin(out.landed.pose.yaw));
-        const double toe = out.landed.pose.p().dot(dir) + 0.5 * robot->foot.length;
-        double edge = std::numeric_limits<double>::infinity();
-        for (const auto& v : BaseFootprint(o)) edge = std::min(edge, v.dot(dir));
-        const double true_gap = edge - toe;
+        const Eigen::Vector2d toe = out.landed.pose.p() + 0.5 * robot->foot.length * dir;
+        const double true_gap = guidance::DistanceAhead(BaseFootprint(o), toe, dir);
         result.approach.push_back({o.id, approach->action, approach->planned_gap - true_gap});
       }
       approach.reset();

@@ -391,16 +391,16 @@ StepCommand Guidance::NextStep(Foot stance, CycleTiming* timing) {
   if (plan_.steps.size() >= 2) {
     const PlannedStep& next = plan_.steps[1];
     const Eigen::Vector2d d(std::cos(s.pose.yaw), std::sin(s.pose.yaw));
-    const double toe = s.pose.p().dot(d) + 0.5 * robot_.foot.length;
-    const double heel_next = next.pose.p().dot(d) - 0.5 * robot_.foot.length;
+    const Eigen::Vector2d toe = s.pose.p() + 0.5 * robot_.foot.length * d;
+    const Eigen::Vector2d heel_next = next.pose.p() - 0.5 * robot_.foot.length * d;
     for (const auto& o : map_.obstacles()) {
       if (o.cls == ObstacleClass::kGoAround) continue;
-      double edge = 1e300;
-      for (const auto& v : RectangleCorners(o.pose.p(), o.pose.yaw, o.length, o.width)) edge = std::min(edge, v.dot(d));
-      const double across = std::abs((o.pose.p() - s.pose.p()).dot(Eigen::Vector2d(-d.y(), d.x())));
-      if (toe <= edge && heel_next > edge && across < 0.5 * std::max(o.width, o.length) + 0.3) {
+      const Polygon2 base = RectangleCorners(o.pose.p(), o.pose.yaw, o.length, o.width);
+      bool ahead = false;  // the toe's line meets it: the foot stands before it, not beside it
+      const double gap = DistanceAhead(base, toe, d, &ahead);
+      if (ahead && gap >= 0 && DistanceAhead(base, heel_next, d) < 0) {
         c.approach_obstacle = o.id;
-        c.approach_gap = edge - toe;
+        c.approach_gap = gap;
       }
     }
   }

@@ -62,6 +62,27 @@ bool SegmentsIntersect(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const
   return on(a, b, c) || on(a, b, d) || on(c, d, a) || on(c, d, b);
 }
 
+double DistanceAhead(const Polygon2& poly, const Eigen::Vector2d& p, const Eigen::Vector2d& d, bool* hits) {
+  // Cyrus-Beck: the line enters the polygon where it crosses the last of the edges facing it, and leaves
+  // it at the first of those facing away. Past a corner the entry is where it crosses the near edge's line.
+  const double orient = SignedArea(poly) >= 0 ? 1.0 : -1.0;  // outward normal of edge e: orient * (e.y, -e.x)
+  double enter = -std::numeric_limits<double>::infinity(), leave = std::numeric_limits<double>::infinity();
+  double nearest = leave;
+  for (size_t i = 0; i < poly.size(); ++i) {
+    const Eigen::Vector2d& a = poly[i];
+    const Eigen::Vector2d e = poly[(i + 1) % poly.size()] - a;
+    nearest = std::min(nearest, (a - p).dot(d));
+    const Eigen::Vector2d n = orient * Eigen::Vector2d(e.y(), -e.x());
+    const double along = n.dot(d);
+    if (std::abs(along) < 1e-12) continue;  // an edge along the line
+    const double t = n.dot(a - p) / along;
+    if (along < 0) enter = std::max(enter, t);
+    else leave = std::min(leave, t);
+  }
+  if (hits) *hits = std::isfinite(enter) && enter <= leave;
+  return std::isfinite(enter) ? enter : nearest;
+}
+
 double ConvexDistance(const Polygon2& a, const Polygon2& b) {
   if (PointInPolygon(a, b[0]) || PointInPolygon(b, a[0])) return 0.0;
   double d = std::numeric_limits<double>::infinity();

@@ -69,5 +69,30 @@ TEST(Polygon, AreaContainmentAndDistances) {
   EXPECT_EQ(ConvexDistance(sq, RectangleCorners({0.5, 0}, 0.3, 1.0, 1.0)), 0.0);
 }
 
+// The gap from a toe to the edge straight ahead of it: a riser turned 10 deg to the foot is 1 m ahead
+// on the foot's line, while its nearest corner, 0.6 m to the side, is 0.104 m nearer.
+TEST(Polygon, DistanceAheadIsTakenOnTheLineOfTheDirection) {
+  const double yaw = DegToRad(10.0);
+  const Eigen::Vector2d u(std::cos(yaw), std::sin(yaw)), v(-u.y(), u.x());
+  const Eigen::Vector2d centre = Eigen::Vector2d(1.0, 0.0) + 0.3 * u;
+  const Polygon2 riser = RectangleCorners(centre, yaw, 0.6, 1.2);
+  const Eigen::Vector2d ahead(1, 0);
+  bool hits = false;
+  EXPECT_NEAR(DistanceAhead(riser, {0, 0}, ahead, &hits), 1.0, 1e-9);
+  EXPECT_TRUE(hits);
+  double corner = 1e9;
+  for (const auto& c : riser) corner = std::min(corner, c.x());
+  EXPECT_NEAR(corner, 1.0 - 0.6 * std::sin(yaw), 1e-9);
+  // Either orientation of the polygon.
+  EXPECT_NEAR(DistanceAhead(Polygon2(riser.rbegin(), riser.rend()), {0, 0}, ahead), 1.0, 1e-9);
+  // From inside, the edge lies behind.
+  EXPECT_NEAR(DistanceAhead(riser, {1.1, 0}, ahead, &hits), -0.1, 1e-9);
+  EXPECT_TRUE(hits);
+  // A line passing it by crosses the line of its upper side last: where (q - centre).v = 0.6 on y = 2.
+  const double t = centre.x() + ((2.0 - centre.y()) * v.y() - 0.6) / -v.x();
+  EXPECT_NEAR(DistanceAhead(riser, {0, 2}, ahead, &hits), t, 1e-9);
+  EXPECT_FALSE(hits);
+}
+
 }  // namespace
 }  // namespace guidance
