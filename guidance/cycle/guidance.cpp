@@ -103,9 +103,7 @@ MapObservation Guidance::Plausible(const std::vector<Obstacle>& observed) const 
   for (const auto& o : observed) {
     const Polygon2 base = RectangleCorners(o.pose.p(), o.pose.yaw, o.length, o.width);
     const bool on_feet = ConvexDistance(base, feet[0]) == 0.0 || ConvexDistance(base, feet[1]) == 0.0;
-    const Obstacle* track = nullptr;
-    for (const auto& t : map_.obstacles())
-      if (ConvexDistance(base, RectangleCorners(t.pose.p(), t.pose.yaw, t.length, t.width)) < 0.1) track = &t;
+    const Obstacle* track = TrackUnder(o, map_.obstacles(), 0.1);
     const bool vague = o.sigma_size >= options_.map.unmeasured_sigma;
     const bool useful = !vague && (o.fully_visible || (track && track->cls == ObstacleClass::kStairs));
     if (!on_feet && track && (MeasuresGuess(o, *track, options_.map) || ExtendsPiece(o, *track, options_.map))) {

@@ -182,6 +182,14 @@ bool LocalMap::FuseNearFace(const Obstacle& a, Obstacle* track) const {
   } else if (normals[k].dot(to_robot) <= half_t[k]) {
     return false;  // the robot stands on it
   }
+  if (t.cls == ObstacleClass::kStairs) {
+    // A riser is seen across the staircase. A piece centred beside it, or one longer along the climb
+    // than across (a tread's side edge read as a thin box, its end 3.7 cm past the riser), shows none:
+    // such a piece had moved a well-seen first riser 3 cm under the toe (generated-johnnie-2150).
+    const bool beside = std::abs((a.pose.p() - t.pose.p()).dot(ay)) > 0.5 * t.width;
+    const bool along_side = a.cls != ObstacleClass::kStairs && a.width < a.length;
+    if (beside || along_side) return false;
+  }
   const Eigen::Vector2d& n = normals[k];
   const double delta = (n.dot(a.pose.p()) + half_a[k]) - (n.dot(t.pose.p()) + face);
   const double gate = (t.cls == ObstacleClass::kStairs ? options_.stairs_face_gate : options_.face_gate) +
@@ -226,7 +234,8 @@ std::string MapOptions::Validate() const {
   if (!(max_fit >= 0) || !std::isfinite(max_fit)) return "map: max_fit must be >= 0 m";
   if (!(stand_z_tolerance >= 0) || !std::isfinite(stand_z_tolerance)) return "map: stand_z_tolerance must be >= 0 m";
   if (!(min_trimmed_extent >= 0) || !std::isfinite(min_trimmed_extent)) return "map: min_trimmed_extent must be >= 0 m";
-  for (double v : {odometry_sigma_per_m, odometry_sigma_yaw_per_rad, odometry_sigma_yaw_per_m})
+  for (double v : {odometry_sigma_per_step, odometry_sigma_yaw_per_step, odometry_sigma_per_m, odometry_sigma_yaw_per_rad,
+                   odometry_sigma_yaw_per_m})
     if (!(v >= 0) || !std::isfinite(v)) return "map: odometry sigmas must be finite and >= 0";
   for (double v : {min_sigma_pos, min_sigma_size, min_sigma_yaw})
     if (!(v > 0) || !std::isfinite(v)) return "map: min sigmas must be > 0";
@@ -255,6 +264,19 @@ bool ExtendsPiece(const Obstacle& view, const Obstacle& track, const MapOptions&
     return false;
   if (view.sigma_size >= options.unmeasured_sigma || track.sigma_size >= options.unmeasured_sigma) return false;
   return Within(Footprint(track), Footprint(view), options.view_margin);
+}
+
+const Obstacle* TrackUnder(const Obstacle& view, const std::vector<Obstacle>& tracks, double distance) {
+  const Polygon2 base = Footprint(view);
+  const Obstacle* under = nullptr;
+  bool on_stairs = false;
+  for (const auto& t : tracks) {
+    const Polygon2 tf = Footprint(t);
+    if (on_stairs || !(ConvexDistance(base, tf) < distance)) continue;
+    under = &t;
+    on_stairs = t.cls == ObstacleClass::kStairs && Within(base, tf, distance);
+  }
+  return under;
 }
 
 Obstacle TransformObstacle(const Obstacle& o_A, const Pose2& X_BA, double dz_BA) {
@@ -316,9 +338,11 @@ MapUpdateStats LocalMap::Update(const MapObservation& obs) {
                              Within(of, tf, options_.match_distance);
       const bool piece = on_stairs || (!o.fully_visible && t.fully_visible && NearPolygon(tf, o.pose.p(), options_.match_distance));
       const double gate = options_.match_distance + options_.gate_sigmas * std::hypot(t.sigma_pos, o.sigma_pos);
-      if (t.cls == ObstacleClass::kStairs && o.cls == ObstacleClass::kStairs && t.fully_visible && o.fully_visible) {
-        // Two full views of staircases: one is of the other when it begins at one of its risers (its
-        // extent depends on how many steps were in view, its first riser does not).
+      if (t.cls == ObstacleClass::kStairs && o.cls == ObstacleClass::kStairs && o.fully_visible) {
+        // A full view of a staircase is of a staircase track when it begins at one of its risers (its
+        // extent depends on how many steps were in view, its first riser does not). So also for a track
+        // seen only in part: by centres, a far view's two steps and the whole staircase seen later had
+        // stayed two tracks 0.44 m apart, the one 6 cm before the other (generated-johnnie-8).
         const RiserMatch r = MatchRiser(t, o);
         if (r.distance < gate && r.distance < best_d)
           best_d = r.distance, best = static_cast<int>(i), best_on_stairs = false, best_riser = static_cast<int>(r.k);
@@ -328,7 +352,12 @@ MapUpdateStats LocalMap::Update(const MapObservation& obs) {
       }
       if (!piece && (matched[i] || !Compatible(t.cls, o.cls))) continue;
       const double d = (t.pose.p() - o.pose.p()).norm();
-      if ((piece || d < gate) && d < best_d) best_d = d, best = static_cast<int>(i), best_on_stairs = on_stairs, best_riser = -1;
+      // A view lying on a settled staircase is its piece before it is any nearer track's: a phantom
+      // cylinder fitted to a staircase's outline once (generated-johnnie-11) had been kept by the treads
+      // seen in its place, and stood in the way for ten steps.
+      const bool nearer = best_riser < 0 && (on_stairs == best_on_stairs ? d < best_d : on_stairs);
+      if ((piece || d < gate) && (best < 0 || nearer))
+        best_d = d, best = static_cast<int>(i), best_on_stairs = on_stairs, best_riser = -1;
     }
     const auto cls_index = static_cast<size_t>(o.cls);
     const double vote = 1.0 / std::max(o.sigma_pos * o.sigma_pos, 1e-12);
@@ -371,6 +400,19 @@ MapUpdateStats LocalMap::Update(const MapObservation& obs) {
     if (best_riser >= 0 && s.full_views >= options_.settled_views && t.z < -options_.stand_z_tolerance) {
       --stats.fused;
       ++stats.confirmed;
+      continue;
+    }
+    if (best_riser >= 0 && !t.fully_visible) {
+      // The first full view of a staircase seen in part so far replaces the lower bound, when it begins
+      // at its first riser; one from its steps only confirms it.
+      if (best_riser == 0) {
+        ReplaceTrack(a, &t);
+        s.full_views = 1, s.disagreements = 0;
+        s.class_weight[cls_index] += vote;
+      } else {
+        --stats.fused;
+        ++stats.confirmed;
+      }
       continue;
     }
     if (best_riser >= 0) {
@@ -651,9 +693,10 @@ void LocalMap::MoveToNextFoot(const Odometry& odometry) {
   const Pose2 X_F1F0 = X_F0F1.Inverse();
   const double travelled = std::hypot(X_F0F1.x, X_F0F1.y);
   // Dead-reckoning noise of this step: heading error grows with the turn and the distance.
-  const double s_yaw_step = options_.odometry_sigma_yaw_per_rad * std::abs(X_F0F1.yaw) +
-                            options_.odometry_sigma_yaw_per_m * travelled;
-  const double s_pos_step = options_.odometry_sigma_per_m * travelled;
+  const double s_yaw_step = std::hypot(options_.odometry_sigma_yaw_per_step,
+                                       options_.odometry_sigma_yaw_per_rad * std::abs(X_F0F1.yaw) +
+                                           options_.odometry_sigma_yaw_per_m * travelled);
+  const double s_pos_step = std::hypot(options_.odometry_sigma_per_step, options_.odometry_sigma_per_m * travelled);
   for (Obstacle& o : obstacles_) {
     o = TransformObstacle(o, X_F1F0, -odometry.dz);
     const double r = o.pose.p().norm();  // a heading error moves far obstacles more

@@ -57,10 +57,16 @@ struct MapOptions {
   double stand_z_tolerance = 0.02;  // m
   // TrimPartialUnder: a partly seen piece cut back by a sole to less than this across goes.
   double min_trimmed_extent = 0.02;  // m
-  // Uncertainty growth per step by odometry noise (seed 000 section 2, dead reckoning).
-  double odometry_sigma_per_m = 0.01;        // m of position sigma per m travelled
-  double odometry_sigma_yaw_per_rad = 0.02;  // rad of yaw sigma per rad turned
-  double odometry_sigma_yaw_per_m = 0.005;   // rad of yaw sigma per m travelled
+  // Uncertainty growth per step by odometry noise (seed 000 section 2, dead reckoning): a part every step
+  // brings whatever its length (where the foot landed is measured, not known: 5 mm and 0.3 deg on the
+  // simulated robots), and parts growing with the distance and the turn, added in quadrature. With the
+  // length-bound parts alone, a staircase walked up to blind over its last three steps had drifted
+  // 2.5 cm, six times its sigma, and a foot set on its second tread met the third riser.
+  double odometry_sigma_per_step = 0.005;      // m of position sigma per step
+  double odometry_sigma_yaw_per_step = 0.0052;  // rad of yaw sigma per step (0.3 deg)
+  double odometry_sigma_per_m = 0.01;          // m of position sigma per m travelled
+  double odometry_sigma_yaw_per_rad = 0.02;    // rad of yaw sigma per rad turned
+  double odometry_sigma_yaw_per_m = 0.005;     // rad of yaw sigma per m travelled
   // A fused sigma never falls below this, so that one lucky frame cannot make a track overconfident.
   double min_sigma_pos = 0.002;   // m
   double min_sigma_size = 0.002;  // m
@@ -164,6 +170,12 @@ bool MeasuresGuess(const Obstacle& view, const Obstacle& track, const MapOptions
 // more of the same piece (a wider part of a staircase seen from its side first), which the track grows
 // to cover.
 bool ExtendsPiece(const Obstacle& view, const Obstacle& track, const MapOptions& options);
+
+// The track whose footprint lies within `distance` (m) of the view's: a staircase the view lies on
+// (within `distance`) before any other, since such a piece is the staircase's (a phantom cylinder fitted to
+// a staircase's outline once had been confirmed by every tread seen in its place, generated-johnnie-11),
+// else the last one. nullptr: none.
+const Obstacle* TrackUnder(const Obstacle& view, const std::vector<Obstacle>& tracks, double distance);
 
 // Maps an obstacle given in frame A into frame B, with X_BA the pose of A in B (exact inverse pairs).
 Obstacle TransformObstacle(const Obstacle& o_A, const Pose2& X_BA, double dz_BA);

@@ -775,6 +775,82 @@ TEST(LocalMap, BesideAStaircaseAPartialViewMovesNothing) {
   EXPECT_LT(front.obstacles()[0].pose.x, x_before - 0.005);
 }
 
+// In front of a staircase, a piece along its side (a tread's side edge read as a thin box, its end
+// 3.5 cm past the first riser) shows no riser, beside the staircase or just within it: the riser stays.
+// A tread seen across it, 1 cm farther, still refines it (generated-johnnie-2150 had its first riser
+// moved 3 cm under the toe by such a side edge).
+TEST(LocalMap, InFrontOfAStaircaseAPieceAlongItsSideMovesNoRiser) {
+  LocalMap map;
+  const Obstacle stairs = ThreeStepStairs();  // the first riser at 1.0, 1 m wide, the robot 1 m before it
+  const Polygon2 visible = Rect(-1, 3, -1.5, 1.5);
+  Settle(map, stairs, visible);
+  const Obstacle before = map.obstacles()[0];
+  for (const double y : {-0.52, -0.45}) {
+    Obstacle side = Piece(1.0 + 0.035 + 0.15, 0.3, 0.012, 0.06, 0.002);
+    side.pose.y = y;
+    SeeOnce(map, side, visible);
+    ASSERT_EQ(map.obstacles().size(), 1u) << y;
+    EXPECT_EQ(map.obstacles()[0].pose.x, before.pose.x) << y;
+    EXPECT_EQ(map.obstacles()[0].sigma_pos, before.sigma_pos) << y;
+  }
+  SeeOnce(map, Piece(1.0 + 0.01 + 0.15, 0.3, 1.0, 0.06, 0.002), visible);
+  ASSERT_EQ(map.obstacles().size(), 1u);
+  EXPECT_GT(map.obstacles()[0].pose.x, before.pose.x + 0.005);
+}
+
+// A round thing fitted once to a staircase's outline, taller than the staircase, before the staircase had
+// settled: the treads seen in its place afterwards are the staircase's, not its, so it is missed and goes
+// (generated-johnnie-11 stood before such a phantom for ten steps). A tread's view lies on the staircase
+// before anything else mapped there.
+TEST(LocalMap, TreadsSeenWhereAPhantomStandsOnAStaircaseAreTheStaircases) {
+  LocalMap map;
+  const Obstacle stairs = ThreeStepStairs();  // the first riser at 1.0
+  const Polygon2 visible = Rect(-1, 3, -1.5, 1.5);
+  Obstacle phantom = Obs(1.25, 0.1, 0.0, 0.002);
+  phantom.length = phantom.width = 0.735, phantom.height = 1.08;
+  SeeOnce(map, {stairs, phantom}, visible);
+  ASSERT_EQ(map.obstacles().size(), 2u);
+  Settle(map, stairs, visible);
+  Obstacle tread = Piece(1.15, 0.3, 1.0, 0.06, 0.002);  // tread 1 as a box, where the phantom stands
+  EXPECT_EQ(TrackUnder(tread, map.obstacles(), 0.1)->cls, ObstacleClass::kStairs);
+  EXPECT_EQ(TrackUnder(tread, {phantom}, 0.1)->cls, ObstacleClass::kGoAround);
+  // A piece reaching past the staircase's end is of what was mapped there, not of the staircase.
+  Obstacle beyond = Piece(2.3, 0.3, 1.0, 0.1, 0.002), top = beyond;
+  top.pose.x = 2.35;
+  EXPECT_EQ(TrackUnder(beyond, {stairs, top}, 0.1)->pose.x, 2.35);
+  tread.pose.y = 3.0;
+  EXPECT_EQ(TrackUnder(tread, map.obstacles(), 0.1), nullptr);
+  tread.pose.y = 0.0;
+  for (int i = 0; i < map.options().misses_to_remove; ++i) SeeOnce(map, tread, visible);
+  ASSERT_EQ(map.obstacles().size(), 1u);
+  EXPECT_EQ(map.obstacles()[0].cls, ObstacleClass::kStairs);
+}
+
+// A staircase seen in part from afar (two steps, the second as deep as the image showed it), then whole:
+// one track, the whole staircase, from its first riser on. Its centre lies 0.32 m from the first view's,
+// beyond the gate by centres, and the two had stayed two staircases 2 cm apart (generated-johnnie-8: the
+// feet found no place on either).
+TEST(LocalMap, AStaircaseSeenInPartThenWholeIsOneTrack) {
+  LocalMap map;
+  const Polygon2 visible = Rect(-1, 3, -1.5, 1.5);
+  Obstacle part = ThreeStepStairs();  // the first riser at 1.0
+  part.steps = {{0.3, 0.06}, {0.3, 0.06}};
+  part.length = 0.6, part.height = 0.12, part.pose.x = 1.3, part.fully_visible = false;
+  SeeOnce(map, part, visible);
+  Obstacle whole = ThreeStepStairs();
+  whole.pose.x += 0.02;
+  SeeOnce(map, whole, visible);
+  ASSERT_EQ(map.obstacles().size(), 1u);
+  const Obstacle& t = map.obstacles()[0];
+  EXPECT_TRUE(t.fully_visible);
+  EXPECT_EQ(t.steps.size(), 3u);
+  EXPECT_NEAR(t.pose.x - 0.5 * t.length, 1.02, 1e-9);
+  // A later whole view fuses into it as into any staircase.
+  SeeOnce(map, ThreeStepStairs(), visible);
+  ASSERT_EQ(map.obstacles().size(), 1u);
+  EXPECT_LT(map.obstacles()[0].pose.x - 0.5 * map.obstacles()[0].length, 1.02 - 0.005);
+}
+
 // A track seen but not measured (confirmed_ids): kept, and nothing of it changes, its uncertainty least
 // of all (copies of a track fused into it had made it look ever surer while the robot stood).
 TEST(LocalMap, ConfirmedTracksStayAsTheyAre) {
@@ -856,6 +932,28 @@ TEST(LocalMap, MoveToNextFootAndBackIsExact) {
   for (size_t i = 0; i < boundary.size(); ++i) max_err = std::max(max_err, (map.boundary()[i] - boundary[i]).norm());
   EXPECT_LE(max_err, 1e-9);
   RecordProperty("move_and_back_max_error", std::to_string(max_err));
+}
+
+// Dead reckoning: every step adds its own part whatever its length, and parts by the distance and the
+// turn; the heading's part moves an obstacle by its distance from the new foot.
+TEST(LocalMap, EveryStepAddsOdometryNoiseByItsLengthTurnAndLever) {
+  LocalMap map;
+  MapObservation a;
+  a.obstacles = {Obs(2.0, 0.0, 0.0, 0.004)};
+  map.Update(a);
+  const MapOptions& o = map.options();
+  map.MoveToNextFoot({{0.3, 0.4, 0.1}, 0.0});
+  const double travelled = 0.5;
+  const double s_pos = std::hypot(o.odometry_sigma_per_step, o.odometry_sigma_per_m * travelled);
+  const double s_yaw = std::hypot(o.odometry_sigma_yaw_per_step,
+                                  o.odometry_sigma_yaw_per_rad * 0.1 + o.odometry_sigma_yaw_per_m * travelled);
+  const Obstacle& t = map.obstacles()[0];
+  const double r = t.pose.p().norm();
+  EXPECT_NEAR(t.sigma_pos, std::sqrt(0.004 * 0.004 + s_pos * s_pos + r * s_yaw * r * s_yaw), 1e-12);
+  EXPECT_NEAR(t.sigma_yaw, std::hypot(0.02, s_yaw), 1e-12);
+  // A step of the simulated robots (5 mm, 0.3 deg of noise each) grows a sigma by at least that much.
+  EXPECT_GE(s_pos, 0.005);
+  EXPECT_GE(s_yaw, DegToRad(0.29));
 }
 
 TEST(LocalMap, MoveIntoNextFootFrame) {
