@@ -227,8 +227,8 @@ Observation Perceive(const Frame& frame, const RobotModel& robot, const Percepti
   obs.timing.stereo_ms = stereo_ms;
 
   for (const auto& m : models) {
-    // Never a made-up obstacle: a reconstruction with a size or uncertainty that is not a positive
-    // finite number is a fault of the analysis, named and left out (the map refuses such input).
+    // Never a made-up obstacle: a reconstruction with a negative or non-finite size, uncertainty or step
+    // is a fault of the analysis, named and left out (the map refuses such input).
     const Obstacle& ob = m.obstacle;
     bool sound = std::isfinite(ob.pose.x) && std::isfinite(ob.pose.y) && std::isfinite(ob.pose.yaw) && std::isfinite(ob.z);
     for (const double v : {ob.length, ob.width, ob.height, ob.sigma_pos, ob.sigma_size, ob.sigma_yaw}) sound = sound && std::isfinite(v) && v >= 0;
