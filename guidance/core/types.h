@@ -8,6 +8,7 @@
 #include <opencv2/core.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -43,6 +44,15 @@ struct Obstacle {
   bool fully_visible = true;   // false: part of it lay outside the image
   std::string source_id;       // the sim's id when known (evaluation only), else empty
 };
+
+// Every number of the obstacle is finite (pose, size, sigmas, steps).
+inline bool FiniteObstacle(const Obstacle& o) {
+  bool ok = std::isfinite(o.pose.x) && std::isfinite(o.pose.y) && std::isfinite(o.pose.yaw) && std::isfinite(o.z) &&
+            std::isfinite(o.length) && std::isfinite(o.width) && std::isfinite(o.height) &&
+            std::isfinite(o.sigma_pos) && std::isfinite(o.sigma_size) && std::isfinite(o.sigma_yaw);
+  for (const auto& s : o.steps) ok = ok && std::isfinite(s.depth) && std::isfinite(s.rise);
+  return ok;
+}
 
 // One camera frame with the measured pose of the left camera in the current stance foot frame.
 struct Frame {

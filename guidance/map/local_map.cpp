@@ -9,14 +9,6 @@
 namespace guidance {
 namespace {
 
-bool FiniteObstacle(const Obstacle& o) {
-  bool ok = std::isfinite(o.pose.x) && std::isfinite(o.pose.y) && std::isfinite(o.pose.yaw) &&
-            std::isfinite(o.z) && std::isfinite(o.length) && std::isfinite(o.width) && std::isfinite(o.height) &&
-            std::isfinite(o.sigma_pos) && std::isfinite(o.sigma_size) && std::isfinite(o.sigma_yaw);
-  for (const auto& s : o.steps) ok = ok && std::isfinite(s.depth) && std::isfinite(s.rise);
-  return ok;
-}
-
 bool FinitePolygon(const Polygon2& p) {
   return std::all_of(p.begin(), p.end(), [](const Eigen::Vector2d& v) { return v.allFinite(); });
 }

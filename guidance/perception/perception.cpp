@@ -230,10 +230,8 @@ Observation Perceive(const Frame& frame, const RobotModel& robot, const Percepti
     // Never a made-up obstacle: a reconstruction with a negative or non-finite size, uncertainty or step
     // is a fault of the analysis, named and left out (the map refuses such input).
     const Obstacle& ob = m.obstacle;
-    bool sound = std::isfinite(ob.pose.x) && std::isfinite(ob.pose.y) && std::isfinite(ob.pose.yaw) && std::isfinite(ob.z);
-    for (const double v : {ob.length, ob.width, ob.height, ob.sigma_pos, ob.sigma_size, ob.sigma_yaw}) sound = sound && std::isfinite(v) && v >= 0;
-    for (const auto& st : ob.steps) sound = sound && std::isfinite(st.depth) && std::isfinite(st.rise);
-    if (!sound) {
+    const bool negative = ob.length < 0 || ob.width < 0 || ob.height < 0 || ob.sigma_pos < 0 || ob.sigma_size < 0 || ob.sigma_yaw < 0;
+    if (!FiniteObstacle(ob) || negative) {
       obs.messages.push_back("a reconstruction with a negative or non-finite size or sigma: left out");
       continue;
     }

@@ -296,14 +296,6 @@ struct RefusalKeeper {
   }
 };
 
-bool FiniteObstacle(const Obstacle& o) {
-  bool ok = std::isfinite(o.pose.x) && std::isfinite(o.pose.y) && std::isfinite(o.pose.yaw) && std::isfinite(o.z) &&
-            std::isfinite(o.length) && std::isfinite(o.width) && std::isfinite(o.height) &&
-            std::isfinite(o.sigma_pos) && std::isfinite(o.sigma_size) && std::isfinite(o.sigma_yaw);
-  for (const auto& s : o.steps) ok = ok && std::isfinite(s.depth) && std::isfinite(s.rise);
-  return ok;
-}
-
 // ---------------------------------------------------------------------------------------------------------
 // Common set-up of one call.
 // The robot with only its primitives without side step or turn (straight walking); index, if given,
