@@ -52,9 +52,11 @@ struct GuidanceOptions {
   double unexplained_track_distance = 0.5;  // m, an edge this near a barrier, staircase or fully seen box is a view of it
   // A robot that has taken this many steps without coming progress_min (m) nearer its target than it
   // ever was is shuffling, not walking around something: it stands (`no_progress`) until a plan reaches
-  // the target again. Standing steps do not count.
-  int max_steps_without_progress = 30;
-  double progress_min = 0.05;
+  // the target again. Standing steps do not count. Walking round a box gains a step's length (0.2-0.3 m)
+  // within 20 steps; sidestepping along a wall whose ends are out of view gains a few cm by its angle to
+  // the goal, which with 5 cm reset the count until the scenario's time ran out (johnnie-wide-wall).
+  int max_steps_without_progress = 20;
+  double progress_min = 0.15;  // m
   double arrival_fraction = 0.5;    // aim within this share of the goal tolerance: dead reckoning drifts
   std::string Validate() const;
 };
