@@ -143,6 +143,9 @@ void PrintAccuracyTable(int trials, bool stereo) {
     int cls_ok = 0, cls_n = 0, missed = 0;
   } bands[] = {{"< 2 m", 0.0, 2.0, {}, {}}, {"2-3 m", 2.0, 3.0, {}, {}}, {"3-4 m", 3.0, 4.0, {}, {}}};
   const auto robot = Johnnie();
+  // WALKGUIDE_ACCURACY_LIST=ERR_M: list each trial whose size error exceeds ERR_M or whose class is wrong.
+  const char* list_env = std::getenv("WALKGUIDE_ACCURACY_LIST");
+  const double list_err = list_env ? std::atof(list_env) : -1.0;
   for (int t = 0; t < trials; ++t) {
     const bool barrier = U(rng) < 0.4;
     const double l = barrier ? 0.03 + 0.06 * U(rng) : 0.2 + 0.5 * U(rng);
@@ -152,7 +155,8 @@ void PrintAccuracyTable(int trials, bool stereo) {
     const double d = 1.0 + 3.0 * U(rng);
     const double y = -0.3 + 0.6 * U(rng);
     auto g = EmptyArea();
-    const auto truth = Box(d + 0.5 * l, y, guidance::RadToDeg(yaw), l, w, h, 40 + static_cast<int>(80 * U(rng)));
+    const int gray = 40 + static_cast<int>(80 * U(rng));
+    const auto truth = Box(d + 0.5 * l, y, guidance::RadToDeg(yaw), l, w, h, gray);
     Add(g, truth);
     const double tilt = guidance::RadToDeg(std::atan2(1.7, d + 0.3));
     const auto X = CameraPose(1.7, tilt);
@@ -188,15 +192,23 @@ void PrintAccuracyTable(int trials, bool stereo) {
     if (!best || (best->pose.p() - tobs.pose.p()).norm() > 0.5) {
       ++b->missed;
       ++b->cls_n;
+      if (list_env) std::printf("trial %d %s at %.2f m: missed\n", t, barrier ? "barrier" : "box", true_d);
       continue;
     }
     b->dist_err.push_back(std::abs(gp::BaseDistance(*best) - true_d));
     const double dyaw = std::abs(guidance::WrapAngle(best->pose.yaw - yaw));
     const bool swapped = dyaw > 0.25 * guidance::kPi && dyaw < 0.75 * guidance::kPi;
     const double el = std::abs((swapped ? best->width : best->length) - l), ew = std::abs((swapped ? best->length : best->width) - w);
-    b->size_err.push_back(std::max({el, ew, std::abs(best->height - h)}));
+    const double err = std::max({el, ew, std::abs(best->height - h)});
+    b->size_err.push_back(err);
     ++b->cls_n;
-    b->cls_ok += (best->cls == (over ? guidance::ObstacleClass::kStepOver : guidance::ObstacleClass::kGoAround));
+    const bool cls_ok = best->cls == (over ? guidance::ObstacleClass::kStepOver : guidance::ObstacleClass::kGoAround);
+    b->cls_ok += cls_ok;
+    if (list_env && (err > list_err || !cls_ok))
+      std::printf("trial %d %s: %.3f x %.3f x %.3f yaw %.1f at %.2f m gray %d -> %s %.3f x %.3f x %.3f%s, error %.4f m\n", t,
+                  barrier ? "barrier" : "box", l, w, h, guidance::RadToDeg(yaw), true_d, gray, guidance::Name(best->cls),
+                  swapped ? best->width : best->length, swapped ? best->length : best->width, best->height,
+                  best->fully_visible ? "" : " (partly seen)", err);
   }
   auto p95 = [](std::vector<double> v) {
     if (v.empty()) return -1.0;
