@@ -174,6 +174,30 @@ TEST(Classify, AFourStepStaircaseIsAStaircaseWholeOrWithItsTopCutByTheImage) {
   }
 }
 
+// Does not hold yet (issue 3 open): a staircase right in front of the robot, its first riser 0.25 to
+// 0.35 m ahead of the camera's foot point, seen as the gaze looks at it then (tilt 69 deg). The 6 cm riser
+// is a band of 4-7 px whose top edge merges with its base, and seen this steeply a millimetre of the
+// base line's place is a centimetre of height: the first edge found above, the first tread's far edge,
+// is read on the riser's plane as a face 0.9-1.3 m high, and the staircase comes back as a tall box
+// 0.3 m deep, or nothing (no tilt from 40 to 69 deg reads it as a staircase). The closed loop's views
+// over the last steps before a climb are such views (johnnie-barrier-box-stairs, seed 1, steps 25-29, with
+// a changed base-side test): none refines the staircase, its sigma grows by the per-step odometry noise
+// until no foothold fits a tread, and the robot stands before it.
+TEST(Classify, DISABLED_AStaircaseRightAheadIsAStaircase) {
+  for (const double d : {0.25, 0.3, 0.35})
+    for (const std::uint64_t seed : {1, 2, 3}) {
+      auto g = EmptyArea();
+      Add(g, Stairs(d, 0.0, 0, 1.0, {{0.3, 0.06}, {0.3, 0.06}, {0.6, 0.06}}));
+      const gp::Observation obs = gp::Perceive(Render(g, CameraPose(1.7, 69), seed), Johnnie(), gp::PerceptionOptions{});
+      const std::string at = std::to_string(d) + " m, seed " + std::to_string(seed);
+      ASSERT_EQ(obs.obstacles.size(), 1u) << at;
+      const auto& o = obs.obstacles[0];
+      EXPECT_EQ(o.cls, guidance::ObstacleClass::kStairs) << at;
+      EXPECT_NEAR(gp::BaseDistance(o), d, 0.01) << at;
+      EXPECT_NEAR(o.width, 1.0, 0.02) << at;
+    }
+}
+
 // Risers 4.5 to 6 cm high seen from 1.7 m (generated-johnnie-8, step 15): the first riser is a band 8 px
 // tall, and under the noise its top edge ran a few pixels past the end of its foot. The lowest segment
 // in those columns, the top edge became the base of an object of its own, lost to the staircase, whose
