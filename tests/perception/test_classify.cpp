@@ -176,10 +176,11 @@ TEST(Classify, AFourStepStaircaseIsAStaircaseWholeOrWithItsTopCutByTheImage) {
 
 // Does not hold yet (issue 3 open): a staircase right in front of the robot, its first riser 0.25 to
 // 0.35 m ahead of the camera's foot point, seen as the gaze looks at it then (tilt 69 deg). The 6 cm riser
-// is a band of 4-7 px whose top edge merges with its base, and seen this steeply a millimetre of the
-// base line's place is a centimetre of height: the first edge found above, the first tread's far edge,
-// is read on the riser's plane as a face 0.9-1.3 m high, and the staircase comes back as a tall box
-// 0.3 m deep, or nothing (no tilt from 40 to 69 deg reads it as a staircase). The closed loop's views
+// is a band of 4 px. Its top edge, nearer the camera and 15 px wider than its foot, becomes the base of
+// an object of its own, or is averaged into the base; then the first edge found above, the first
+// tread's far edge, is read on the riser's plane as a face 0.9-1.3 m high, and the staircase comes back
+// as a tall box 0.3 m deep, or nothing (no tilt from 40 to 69 deg reads it as a staircase). Kept as the
+// riser's top, it is 4 px from the base, where a pixel is worth 1.5 cm of height (docs/results.md). The closed loop's views
 // over the last steps before a climb are such views (johnnie-barrier-box-stairs, seed 1, steps 25-29, with
 // a changed base-side test): none refines the staircase, its sigma grows by the per-step odometry noise
 // until no foothold fits a tread, and the robot stands before it.
