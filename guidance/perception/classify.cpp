@@ -559,15 +559,27 @@ std::vector<ObjectModel> ClassifyObjects(const SceneAnalysis& scene, const Camer
       Eigen::Vector2d lo = pts.front(), hi = pts.front();
       for (const auto& p : pts) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
       // The footprint is limited to what is seen: a circle much larger than the seen base points (a
-      // nearly straight chain) is no cylinder; then the square around the points.
+      // nearly straight chain) is no cylinder; then a square as wide as the points, behind them as the
+      // camera sees them. The floor in front of a base edge was seen free: a square centred on a
+      // staircase's first riser had put a wall 0.6 m before it, on the path to its first tread.
       const double seen = (hi - lo).norm();
+      double yaw = 0.0;
       if (!FitCircle(pts, c, r) || r > o.max_length_m || r > seen) {
-        c = 0.5 * (lo + hi);
-        r = 0.5 * (hi - lo).maxCoeff();
+        Eigen::Vector2d away = 0.5 * (lo + hi) - view.c_F.head<2>();
+        away = away.norm() > 1e-9 ? away.normalized() : Eigen::Vector2d(1, 0);
+        const Eigen::Vector2d across(-away.y(), away.x());
+        double a0 = 1e18, a1 = -1e18, c0 = 1e18, c1 = -1e18;
+        for (const auto& p : pts) {
+          a0 = std::min(a0, away.dot(p)), a1 = std::max(a1, away.dot(p));
+          c0 = std::min(c0, across.dot(p)), c1 = std::max(c1, across.dot(p));
+        }
+        r = 0.5 * std::max(a1 - a0, c1 - c0);
+        c = (a0 + r) * away + 0.5 * (c0 + c1) * across;
+        yaw = std::atan2(away.y(), away.x());
         ob.fully_visible = false;  // a bound of what was seen, not a measured size
       }
       ob.cls = ObstacleClass::kGoAround;
-      ob.pose = {c.x(), c.y(), 0.0};
+      ob.pose = {c.x(), c.y(), yaw};
       ob.length = ob.width = 2 * r;
       ob.height = vert_top > 0 ? vert_top : o.unknown_height_m;
       height_known = vert_top > 0;

@@ -285,6 +285,8 @@ void PrintStairsTable(int trials) {
     std::vector<double> dist_err;
   } bands[] = {{"< 2 m", 0.0, 2.0}, {"2-3 m", 2.0, 3.0}, {"3-4 m", 3.0, 4.0}};
   const auto robot = Johnnie();
+  // WALKGUIDE_STAIRS_LIST=1: list each misread view (truth, what was read instead).
+  const bool list = std::getenv("WALKGUIDE_STAIRS_LIST") != nullptr;
   for (int t = 0; t < trials; ++t) {
     std::vector<guidance::StairStep> steps(2 + static_cast<int>(3 * U(rng)));  // 2 to 4
     for (size_t k = 0; k < steps.size(); ++k)
@@ -292,7 +294,8 @@ void PrintStairsTable(int trials) {
     const double d = 1.0 + 3.0 * U(rng), y = -0.3 + 0.6 * U(rng), yaw = -10 + 20 * U(rng);
     const double width = 0.9 + 0.5 * U(rng);
     auto g = EmptyArea();
-    Add(g, Stairs(d, y, yaw, width, steps, 40 + static_cast<int>(80 * U(rng))));
+    const int gray = 40 + static_cast<int>(80 * U(rng));
+    Add(g, Stairs(d, y, yaw, width, steps, gray));
     guidance::Obstacle truth;  // the footprint, for the distance to its nearest point
     for (const auto& st : steps) truth.length += st.depth;
     truth.width = width;
@@ -321,6 +324,18 @@ void PrintStairsTable(int trials) {
       ++b->partly;
     } else {
       ++b->misread;
+      if (list) {
+        std::printf("stairs trial %d at %.2f m (Stairs(%.4f, %.4f, %.2f, %.4f, {", t, true_d, d, y, yaw, width);
+        for (const auto& st : steps) std::printf("{%.4f, %.4f}", st.depth, st.rise);
+        std::printf("}, %d), tilt %.3f, seed %d)", gray, tilt, 9000 + t);
+        if (!best) std::printf(": nothing\n");
+        else {
+          std::printf(": %s at %.2f m, %.2fx%.2fx%.2f, %s, rises", guidance::Name(best->cls), gp::BaseDistance(*best),
+                      best->length, best->width, best->height, best->fully_visible ? "whole" : "partly");
+          for (const auto& st : best->steps) std::printf(" %.3f", st.rise);
+          std::printf(" (%zu obstacles)\n", obs.obstacles.size());
+        }
+      }
     }
     if (stairs) b->dist_err.push_back(std::abs(gp::BaseDistance(*best) - true_d));
   }

@@ -199,6 +199,36 @@ TEST(Classify, DISABLED_AStaircaseRightAheadIsAStaircase) {
     }
 }
 
+// Staircases seen with only their first riser's foot clear (the staircase table of perception_bench,
+// trials 3, 11 and 29): the straight base is no cylinder, and the square that bounds it had been centred
+// on it, so that a wall stood 0.5 m before the first riser, on floor the view saw free. The bound lies
+// behind the seen base now: nothing reported is nearer than the first riser.
+TEST(Classify, AStraightBaseIsBoundedBehindIt) {
+  struct Case {
+    double d, y, yaw, width;
+    std::vector<guidance::StairStep> steps;
+    int gray;
+    double tilt;
+    std::uint64_t seed;
+  };
+  const std::vector<Case> cases{
+      {1.6711, -0.1312, 1.28, 1.0433, {{0.3303, 0.1072}, {0.3631, 0.0709}, {0.7247, 0.1034}}, 114, 48.732, 9003},
+      {2.8751, 0.0341, 6.26, 1.0282, {{0.3896, 0.0963}, {0.3900, 0.1172}, {0.7003, 0.0688}}, 117, 39.056, 9011},
+      {2.9394, -0.0686, -1.38, 1.0077, {{0.3753, 0.1138}, {0.3428, 0.1112}, {0.3883, 0.0812}, {0.7134, 0.0969}}, 112, 34.991, 9029}};
+  for (const auto& c : cases) {
+    auto g = EmptyArea();
+    Add(g, Stairs(c.d, c.y, c.yaw, c.width, c.steps, c.gray));
+    const gp::Observation obs = gp::Perceive(Render(g, CameraPose(1.7, c.tilt), c.seed), Johnnie(), gp::PerceptionOptions{});
+    ASSERT_FALSE(obs.obstacles.empty()) << c.seed;
+    // The first riser as a footprint of no depth.
+    guidance::Obstacle riser;
+    riser.pose = {c.d, c.y, guidance::DegToRad(c.yaw)};
+    riser.width = c.width;
+    const double true_d = gp::BaseDistance(riser);
+    for (const auto& o : obs.obstacles) EXPECT_GT(gp::BaseDistance(o), true_d - 0.05) << c.seed << " " << guidance::Name(o.cls);
+  }
+}
+
 // Risers 4.5 to 6 cm high seen from 1.7 m (generated-johnnie-8, step 15): the first riser is a band 8 px
 // tall, and under the noise its top edge ran a few pixels past the end of its foot. The lowest segment
 // in those columns, the top edge became the base of an object of its own, lost to the staircase, whose
