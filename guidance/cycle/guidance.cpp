@@ -25,6 +25,7 @@ std::string GuidanceOptions::Validate() const {
   if (!(unexplained_min_length > 0)) return "unexplained_min_length: must be > 0";
   if (!(unexplained_track_distance >= 0)) return "unexplained_track_distance: must be >= 0";
   if (max_steps_without_progress < 1) return "max_steps_without_progress: must be >= 1";
+  if (cut_search_patience < 0) return "cut_search_patience: must be >= 0";
   if (!(progress_min >= 0)) return "progress_min: must be >= 0";
   return {};
 }
@@ -352,7 +353,10 @@ StepCommand Guidance::NextStep(Foot stance, CycleTiming* timing) {
     }
     return last_command_ = c;
   }
-  limit_scale_ = 1.0;
+  if (plan_.status == S::kDeadline && !plan_.reaches_target && steps_without_progress_ >= options_.cut_search_patience)
+    limit_scale_ = std::min(options_.max_deadline_ms / options_.deadline_ms, 2 * limit_scale_);
+  else
+    limit_scale_ = 1.0;
   if (steps_without_progress_ >= options_.max_steps_without_progress) {
     if (!plan_.reaches_target) {
       c.reason = "no_progress";
