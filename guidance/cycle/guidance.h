@@ -60,8 +60,9 @@ struct GuidanceOptions {
   // After this many steps without progress, a sequence cut by the limit before it reaches the target
   // still gets walked, but the next search gets twice as long (up to the longest after a miss): in front
   // of a staircase with 0.30 m treads such cut searches had kept the robot stepping on the spot for 30
-  // steps where a longer one finds the climb (generated-johnnie-23). While it progresses, cut searches
-  // are the rule far from the goal and keep the planning limit.
+  // steps; with the staircase mapped from its partial views, 40 000 nodes found the climb there
+  // (generated-johnnie-23). While it progresses, cut searches are the rule far from the goal and keep
+  // the planning limit.
   int cut_search_patience = 3;
   double arrival_fraction = 0.5;    // aim within this share of the goal tolerance: dead reckoning drifts
   std::string Validate() const;
