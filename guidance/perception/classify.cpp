@@ -5,7 +5,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numeric>
 #include <optional>
 #include <stdexcept>
 
@@ -33,7 +32,6 @@ std::string ClassifyOptions::Validate() const {
   if (!(min_object_side_m >= 0 && min_object_side_m < max_footprint_m)) return "min_object_side_m: must be in [0, max_footprint_m)";
   if (!(faint_step_gray > 0) || !std::isfinite(faint_step_gray)) return "faint_step_gray: must be > 0";
   if (!(faint_clear_px >= 0) || !std::isfinite(faint_clear_px)) return "faint_clear_px: must be >= 0";
-  if (!(tread_step_gray > 0) || !std::isfinite(tread_step_gray)) return "tread_step_gray: must be > 0";
   if (!(faint_min_face_px > 0) || !std::isfinite(faint_min_face_px)) return "faint_min_face_px: must be > 0";
   if (!(faint_max_obliquity_rad > 0 && faint_max_obliquity_rad < kPi / 2)) return "faint_max_obliquity_rad: must be in (0, pi/2)";
   if (!(pose_sigma_rad >= 0 && pixel_sigma >= 0)) return "pose_sigma_rad, pixel_sigma: must be >= 0";
@@ -141,86 +139,6 @@ std::optional<double> FaintRiserTop(const View& view, const cv::Mat& gray, const
   const double h = z_top * best / m;
   if (h < o.min_rise_m || h > z_top - o.min_rise_m) return std::nullopt;
   return h;
-}
-
-// The gray levels of the horizontal plane at height z over profile P's side (extent lo..hi along d, the
-// middle 70 %: corners are rounded), at depths t0..t1 along its normal from the base line, averaged
-// across; one sample per image px. Empty when the plane is mostly outside the image or edge-on.
-struct PlaneSamples {
-  std::vector<double> g;  // gray at depth t0 + (t1 - t0) j / (size - 1)
-  double per_px = 0.0;    // samples per image px
-};
-std::optional<PlaneSamples> SamplePlane(const View& view, const cv::Mat& gray, const Profile& P, double z, double t0,
-                                        double t1) {
-  if (gray.empty() || gray.type() != CV_8UC1 || !(t1 > t0)) return std::nullopt;
-  const double mid = 0.5 * (P.lo + P.hi);
-  const auto a = view.ProjectF({mid * P.d.x() + (P.off + t0) * P.nrm.x(), mid * P.d.y() + (P.off + t0) * P.nrm.y(), z});
-  const auto b = view.ProjectF({mid * P.d.x() + (P.off + t1) * P.nrm.x(), mid * P.d.y() + (P.off + t1) * P.nrm.y(), z});
-  if (!a || !b) return std::nullopt;
-  const double span_px = (*b - *a).norm();
-  if (span_px < 1.0) return std::nullopt;
-  const int m = std::clamp(static_cast<int>(std::ceil(span_px)), 2, 480);
-  constexpr int kAcross = 32;
-  PlaneSamples out;
-  out.g.assign(m + 1, 0.0);
-  out.per_px = m / span_px;
-  for (int j = 0; j <= m; ++j) {
-    const double t = t0 + (t1 - t0) * j / m;
-    int n = 0;
-    for (int i = 0; i < kAcross; ++i) {
-      const double s = P.lo + (P.hi - P.lo) * (0.15 + 0.7 * (i + 0.5) / kAcross);
-      const Eigen::Vector2d q = s * P.d + (P.off + t) * P.nrm;
-      const auto px = view.ProjectF({q.x(), q.y(), z});
-      if (!px || px->x() < 0 || px->y() < 0 || px->x() > gray.cols - 2 || px->y() > gray.rows - 2) continue;
-      out.g[j] += Bilinear(gray, px->x(), px->y());
-      ++n;
-    }
-    if (n < kAcross / 2) return std::nullopt;
-    out.g[j] /= n;
-  }
-  return out;
-}
-
-// Seed 000, 3.C (E_i inside G_i), for a riser the detector missed: where the tread of P at height z
-// from depth t0 to t1 stops being one face (TreadBreak: the depth from t0 of the first clear gray step
-// across it), and whether more of the object shows beyond its far edge (TopOpen: a gray off the floor's,
-// nearer the top's; also when beyond is outside the image, not seen; false when the floor in front or
-// the top is, no sign against the top).
-std::optional<double> TreadBreak(const View& view, const cv::Mat& gray, const Profile& P, double z, double t0,
-                                 double t1, const ClassifyOptions& o) {
-  const auto S = SamplePlane(view, gray, P, z, t0, t1);
-  if (!S) return std::nullopt;
-  const int m = static_cast<int>(S->g.size()) - 1;
-  const int w = std::max(1, static_cast<int>(std::lround(S->per_px)));
-  const int clear = static_cast<int>(std::ceil(o.faint_clear_px * S->per_px)) + w;
-  if (m - 2 * clear < 4 * w) return std::nullopt;  // too thin in the image to tell a face from its edges
-  double ref = 0;
-  for (int j = clear; j < clear + w; ++j) ref += S->g[j];
-  ref /= w;
-  for (int j = clear + w; j <= m - clear; ++j)
-    if (std::abs(S->g[j] - ref) >= o.tread_step_gray) return (t1 - t0) * std::max(0, j - w) / m;
-  return std::nullopt;
-}
-
-bool TopOpen(const View& view, const cv::Mat& gray, const Profile& P, double z, double t_end, const ClassifyOptions& o) {
-  // Beyond the far edge: the plane of the top, 2 to 4 px past the edge's blur in the image.
-  const double mid = 0.5 * (P.lo + P.hi);
-  const Eigen::Vector2d e = mid * P.d + (P.off + t_end) * P.nrm;
-  const auto pe = view.ProjectF({e.x(), e.y(), z});
-  const auto pf = view.ProjectF({e.x() + 0.01 * P.nrm.x(), e.y() + 0.01 * P.nrm.y(), z});
-  if (!pe || !pf) return false;  // nothing seen: no sign against the top
-  const double m_per_px = 0.01 / std::max(1e-6, (*pf - *pe).norm());
-  const double clear = (o.faint_clear_px + 2.0) * m_per_px;
-  const auto beyond = SamplePlane(view, gray, P, z, t_end + clear, t_end + clear + 2.0 * m_per_px);
-  // The floor in front of the base, 5 to 15 cm before it.
-  const auto floor = SamplePlane(view, gray, P, 0.0, -0.15, -0.05);
-  // The top itself, 2 px before the edge's blur.
-  const auto top = SamplePlane(view, gray, P, z, t_end - clear - 2.0 * m_per_px, t_end - clear);
-  if (!beyond) return true;  // the edge at the image's top: what lies beyond is not seen
-  if (!floor || !top) return false;
-  auto mean = [](const std::vector<double>& g) { return std::accumulate(g.begin(), g.end(), 0.0) / g.size(); };
-  const double b = mean(beyond->g), f = mean(floor->g), t = mean(top->g);
-  return std::abs(b - f) >= o.tread_step_gray && std::abs(b - t) < std::abs(b - f);
 }
 
 // base_z > 0: the base pieces lie on the plane at that height, the top of a riser whose foot is below
@@ -724,34 +642,6 @@ std::vector<ObjectModel> ClassifyObjects(const SceneAnalysis& scene, const Camer
           ob.fully_visible = false;
         }
       }
-      // A climbable profile's treads are each one face, and its top is closed by the floor behind it
-      // (TreadBreak, TopOpen); else it ends where that fails, its last tread a lower bound.
-      const auto& lim = robot.limits;
-      auto climbable = [&] {
-        bool ok = P->Steps() >= 1 && (P->complete || cut_top);
-        for (int k = 0; ok && k < P->Steps(); ++k) ok = (P->z[k] - (k ? P->z[k - 1] : 0.0)) <= lim.max_rise;
-        return ok && (P->Steps() >= 2 || (T >= robot.foot.length && (Hgt > lim.max_step_over_height ||
-                                                                    std::min(T, hi - lo) > lim.max_step_over_length)));
-      };
-      std::string cut_note;
-      if (near_z <= base_z && !gray.empty() && climbable()) {
-        for (int k = 0; k < P->Steps(); ++k) {
-          const double t0 = P->t[k], t1 = k + 1 < P->Steps() ? P->t[k + 1] : T;
-          const bool last = k + 1 == P->Steps();
-          const auto b = TreadBreak(view, gray, *P, P->z[k], t0, t1, o);
-          const bool open_top = !b && last && P->complete && TopOpen(view, gray, *P, P->z[k], t1, o);
-          if (!b && !open_top) continue;
-          P->z.resize(k + 1);
-          P->t.resize(k + 1);
-          if (b) T = t0 + std::max(*b, o.min_depth_m);
-          P->complete = false;
-          cut_top = true;
-          ob.fully_visible = false;
-          Hgt = P->Height();
-          cut_note = b ? "tread " + std::to_string(k + 1) + " not one face" : "more of it beyond the top";
-          break;
-        }
-      }
       double off = P->off;
       if (near_z > base_z) {
         // Unmeasured hidden foot: the face may stand anywhere from here to where its top is at near_z.
@@ -768,6 +658,7 @@ std::vector<ObjectModel> ClassifyObjects(const SceneAnalysis& scene, const Camer
       const int steps = P->Steps();
       const double width = hi - lo;
       const Eigen::Vector2d centre = 0.5 * (lo + hi) * P->d + (off + 0.5 * T) * P->nrm;
+      const auto& lim = robot.limits;
       bool rises_ok = true;
       for (int k = 0; k < steps; ++k)
         rises_ok = rises_ok && (P->z[k] - (k ? P->z[k - 1] : 0.0)) <= lim.max_rise;
@@ -799,7 +690,7 @@ std::vector<ObjectModel> ClassifyObjects(const SceneAnalysis& scene, const Camer
       if (Q) model.support.insert(model.support.end(), Q->uses.begin(), Q->uses.end());
       model.support.insert(model.support.end(), verticals.begin(), verticals.end());
       model.note = std::string(Q ? "two base sides" : "one base side") + ", " + std::to_string(steps) + " step(s), " +
-                   (!cut_note.empty() ? cut_note : P->complete ? "top closed" : "top not seen");
+                   (P->complete ? "top closed" : "top not seen");
     }
     if (so.base_hidden) {
       model.note += so.chain_z ? "; foot below the image, chain at " + std::to_string(base_z) + " m (stereo)"

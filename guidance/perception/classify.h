@@ -63,14 +63,6 @@ struct ClassifyOptions {
   double faint_clear_px = 2.0;       // px
   double faint_min_face_px = 1.0;    // px
   double faint_max_obliquity_rad = 1.22;  // 70 deg
-  // A staircase's tread is one face: where its gray levels, averaged across it, step by tread_step_gray
-  // or more (at least faint_clear_px clear of its front and far edges), a riser stands whose edges the
-  // detector missed, and the tread ends there, its depth a lower bound (a three-step staircase had been
-  // read as one tread 2.2 m deep, its top's far edge taken at the first rise). A top is closed only
-  // where the floor shows beyond it: a gray off the floor's (in front of the base) by tread_step_gray and
-  // nearer the top's is the next riser standing on its far edge (the staircase split into two chains);
-  // the top is then a lower bound too.
-  double tread_step_gray = 6.0;      // gray levels
   double pose_sigma_rad = 0.0009;    // 1-sigma error of the measured camera orientation
   double pixel_sigma = 0.2;          // px, 1-sigma error of a fitted line
   std::string Validate() const;

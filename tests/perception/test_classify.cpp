@@ -229,43 +229,6 @@ TEST(Classify, AStraightBaseIsBoundedBehindIt) {
   }
 }
 
-// Staircases the bench read whole with fewer steps than they have (its wide staircase table, the
-// "unsafe" column): a foot set on or behind the last tread read would have met the next riser. Two
-// ways: the next riser's edges missed, so that the top's far edge was taken at the first rise (one
-// tread 1.34 m deep: trial 426); or the staircase split into two chains, the first closed by the next
-// riser's foot (trials 83, 335, 433). Either the view is flagged partly seen (its last
-// tread a lower bound), or every tread it reports is as deep as the truth's within 5 cm.
-TEST(Classify, AStaircaseIsNotReadWholeWithFewerSteps) {
-  struct Case {
-    double d, y, yaw, width;
-    std::vector<guidance::StairStep> steps;
-    int gray;
-    double tilt, pan;
-    std::uint64_t seed;
-  };
-  const std::vector<Case> cases{
-      {3.3807, 1.0922, -26.0712, 0.9063, {{0.3907, 0.1060}, {0.8308, 0.0498}}, 53, 30.8817, 8.9732, 9426},
-      {2.7839, 0.8111, -2.6114, 1.3237, {{0.3727, 0.0700}, {0.3944, 0.0898}, {0.7501, 0.1072}}, 74, 36.1760, 11.9660, 9083},
-      {2.9706, 0.0661, -5.0424, 1.1200, {{0.3288, 0.0853}, {0.3017, 0.1074}, {0.3584, 0.0454}, {0.7301, 0.1122}}, 116, 33.6599, 1.2152, 9335},
-      {2.0413, 0.5064, -5.9975, 1.0674, {{0.3403, 0.1118}, {0.3229, 0.0419}, {0.8324, 0.1095}}, 87, 48.8504, 7.7742, 9433}};
-  for (const auto& c : cases) {
-    auto g = EmptyArea();
-    Add(g, Stairs(c.d, c.y, c.yaw, c.width, c.steps, c.gray));
-    const gp::Observation obs =
-        gp::Perceive(Render(g, CameraPose(1.7, c.tilt, c.pan), c.seed), Johnnie(), gp::PerceptionOptions{});
-    int stairs = 0;
-    for (const auto& o : obs.obstacles) {
-      if (o.cls != guidance::ObstacleClass::kStairs) continue;
-      ++stairs;
-      if (!o.fully_visible) continue;
-      EXPECT_EQ(o.steps.size(), c.steps.size()) << c.seed;
-      for (size_t k = 0; k < o.steps.size() && k < c.steps.size(); ++k)
-        EXPECT_LT(o.steps[k].depth, c.steps[k].depth + 0.05) << c.seed << " tread " << k;
-    }
-    EXPECT_GE(stairs, 1) << c.seed << ": still a staircase";
-  }
-}
-
 // Risers 4.5 to 6 cm high seen from 1.7 m (generated-johnnie-8, step 15): the first riser is a band 8 px
 // tall, and under the noise its top edge ran a few pixels past the end of its foot. The lowest segment
 // in those columns, the top edge became the base of an object of its own, lost to the staircase, whose
