@@ -274,14 +274,16 @@ BENCHMARK(BM_FLD)->Unit(benchmark::kMillisecond);
 // seen in one frame with the camera tilted from looking at the first riser to 12 degrees lower (its
 // top then often cut by the image's edge). Read whole: the class, every step and its rise within 1 cm;
 // read partly: a staircase flagged partly seen with its first steps right; misread: anything else
-// (a go-around box in front of the stairs keeps the robot off them).
-void PrintStairsTable(int trials) {
+// (a go-around box in front of the stairs keeps the robot off them). Unsafe: a staircase reported whole
+// with fewer steps than it has, or a tread deeper than its own (a foot set behind it meets a riser).
+// wide: turned up to 30 degrees, up to 1.6 m aside, the head panned part of the way toward it.
+void PrintStairsTable(int trials, bool wide) {
   std::mt19937 rng(4242);
   std::uniform_real_distribution<double> U(0, 1);
   struct Band {
     const char* name;
     double lo, hi;
-    int n = 0, whole = 0, partly = 0, misread = 0;
+    int n = 0, whole = 0, partly = 0, misread = 0, unsafe = 0;
     std::vector<double> dist_err;
   } bands[] = {{"< 2 m", 0.0, 2.0}, {"2-3 m", 2.0, 3.0}, {"3-4 m", 3.0, 4.0}};
   const auto robot = Johnnie();
@@ -291,7 +293,8 @@ void PrintStairsTable(int trials) {
     std::vector<guidance::StairStep> steps(2 + static_cast<int>(3 * U(rng)));  // 2 to 4
     for (size_t k = 0; k < steps.size(); ++k)
       steps[k] = {k + 1 == steps.size() ? 0.7 + 0.2 * U(rng) : 0.3 + 0.1 * U(rng), 0.04 + 0.08 * U(rng)};
-    const double d = 1.0 + 3.0 * U(rng), y = -0.3 + 0.6 * U(rng), yaw = -10 + 20 * U(rng);
+    const double d = 1.0 + 3.0 * U(rng), y = wide ? -1.6 + 3.2 * U(rng) : -0.3 + 0.6 * U(rng),
+                 yaw = wide ? -30 + 60 * U(rng) : -10 + 20 * U(rng);
     const double width = 0.9 + 0.5 * U(rng);
     auto g = EmptyArea();
     const int gray = 40 + static_cast<int>(80 * U(rng));
@@ -303,7 +306,8 @@ void PrintStairsTable(int trials) {
     truth.pose = {d + 0.5 * truth.length * c, y + 0.5 * truth.length * sn, guidance::DegToRad(yaw)};
     const double true_d = gp::BaseDistance(truth);
     const double tilt = guidance::RadToDeg(std::atan2(1.7, d)) + 12 * U(rng);
-    const gp::Observation obs = gp::Perceive(Render(g, CameraPose(1.7, tilt), 9000 + t), robot, gp::PerceptionOptions{});
+    const double pan = wide ? guidance::RadToDeg(std::atan2(y, d)) * (0.5 + 0.5 * U(rng)) : 0.0;
+    const gp::Observation obs = gp::Perceive(Render(g, CameraPose(1.7, tilt, pan), 9000 + t), robot, gp::PerceptionOptions{});
     Band* b = nullptr;
     for (auto& bb : bands)
       if (true_d >= bb.lo && true_d < bb.hi) b = &bb;
@@ -338,13 +342,20 @@ void PrintStairsTable(int trials) {
       }
     }
     if (stairs) b->dist_err.push_back(std::abs(gp::BaseDistance(*best) - true_d));
+    for (const auto& o : obs.obstacles) {
+      if (o.cls != guidance::ObstacleClass::kStairs || !o.fully_visible) continue;
+      bool deeper = o.steps.size() < steps.size();
+      for (size_t k = 0; k < o.steps.size() && k < steps.size(); ++k) deeper = deeper || o.steps[k].depth > steps[k].depth + 0.05;
+      if (deeper) ++b->unsafe;
+    }
   }
-  std::printf("\nStaircases, one frame each (%d random, the camera tilted down to 12 deg past the first riser):\n", trials);
-  std::printf("%-8s %5s %7s %7s %8s %16s\n", "band", "n", "whole", "partly", "misread", "dist err p95 m");
+  std::printf("\nStaircases, one frame each (%d random%s, the camera tilted down to 12 deg past the first riser):\n", trials,
+              wide ? ", turned up to 30 deg, up to 1.6 m aside, the head panned toward them" : "");
+  std::printf("%-8s %5s %7s %7s %8s %7s %16s\n", "band", "n", "whole", "partly", "misread", "unsafe", "dist err p95 m");
   for (auto& b : bands) {
     std::sort(b.dist_err.begin(), b.dist_err.end());
     const double p95 = b.dist_err.empty() ? -1.0 : b.dist_err[static_cast<size_t>(0.95 * (b.dist_err.size() - 1))];
-    std::printf("%-8s %5d %7d %7d %8d %16.4f\n", b.name, b.n, b.whole, b.partly, b.misread, p95);
+    std::printf("%-8s %5d %7d %7d %8d %7d %16.4f\n", b.name, b.n, b.whole, b.partly, b.misread, b.unsafe, p95);
   }
 }
 
@@ -358,7 +369,8 @@ int main(int argc, char** argv) {
   if (const char* e = std::getenv("WALKGUIDE_ACCURACY_TRIALS")) trials = std::atoi(e);
   PrintAccuracyTable(trials, true);
   PrintAccuracyTable(trials, false);
-  PrintStairsTable(3 * trials);
+  PrintStairsTable(3 * trials, false);
+  PrintStairsTable(3 * trials, true);
   benchmark::RunSpecifiedBenchmarks();
   return 0;
 }
