@@ -344,9 +344,9 @@ void PrintStairsTable(int trials, bool wide) {
     if (stairs) b->dist_err.push_back(std::abs(gp::BaseDistance(*best) - true_d));
     for (const auto& o : obs.obstacles) {
       if (o.cls != guidance::ObstacleClass::kStairs || !o.fully_visible) continue;
-      bool deeper = o.steps.size() < steps.size();
-      for (size_t k = 0; k < o.steps.size() && k < steps.size(); ++k) deeper = deeper || o.steps[k].depth > steps[k].depth + 0.05;
-      if (deeper) ++b->unsafe;
+      bool unsafe = o.steps.size() < steps.size();  // steps missing, or a tread deeper than its own
+      for (size_t k = 0; k < o.steps.size() && k < steps.size(); ++k) unsafe = unsafe || o.steps[k].depth > steps[k].depth + 0.05;
+      if (unsafe) ++b->unsafe;
     }
   }
   std::printf("\nStaircases, one frame each (%d random%s, the camera tilted down to 12 deg past the first riser):\n", trials,

@@ -15,7 +15,7 @@ using Status = guidance::PlanResult::Status;
 
 class OnTheSpot {
  public:
-  explicit OnTheSpot(const guidance::GuidanceOptions& o) : robot_(*sim::LoadRobotModel("johnnie").value), g_(robot_, Mission(), o) {}
+  OnTheSpot(const guidance::RobotModel& robot, const guidance::GuidanceOptions& o) : robot_(robot), g_(robot_, Mission(), o) {}
   // One step: walked, the swing foot lands where the plan put it; not, it lands where it stood, beside
   // the stance foot. Returns the nodes the step's search expanded.
   long Step(bool walk, std::optional<Status> expected = Status::kDeadline) {
@@ -53,8 +53,10 @@ guidance::GuidanceOptions Options() {
 }
 
 TEST(CutSearch, GrowsOnlyWhileTheRobotMakesNoProgress) {
+  const auto robot = sim::LoadRobotModel("johnnie");
+  ASSERT_TRUE(robot) << robot.error;
   const guidance::GuidanceOptions o = Options();
-  OnTheSpot r(o);
+  OnTheSpot r(*robot.value, o);
   for (int i = 0; i < 6; ++i) EXPECT_EQ(r.Step(true), o.budget_nodes) << "walking, step " << i;
   // The count of steps without progress reaches the patience at the fourth step on the spot.
   for (int i = 0; i <= o.cut_search_patience; ++i) EXPECT_EQ(r.Step(false), o.budget_nodes) << i;
@@ -71,9 +73,11 @@ TEST(CutSearch, GrowsOnlyWhileTheRobotMakesNoProgress) {
 }
 
 TEST(CutSearch, GrowsAtMostToTheLongestSearchAfterAMiss) {
+  const auto robot = sim::LoadRobotModel("johnnie");
+  ASSERT_TRUE(robot) << robot.error;
   guidance::GuidanceOptions o = Options();
   o.max_deadline_ms = 2 * o.deadline_ms;
-  OnTheSpot r(o);
+  OnTheSpot r(*robot.value, o);
   for (int i = 0; i <= o.cut_search_patience; ++i) r.Step(false);
   for (int i = 0; i < 4; ++i) EXPECT_EQ(r.Step(false), 2 * o.budget_nodes) << i;
   o.cut_search_patience = -1;
