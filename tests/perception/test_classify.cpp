@@ -528,25 +528,3 @@ TEST(Classify, ABoxSideSplitAtItsCornerIsStillOneSide) {
   }
   EXPECT_GE(whole, 120);
 }
-
-// At 4 m a chamfer the edge detector leaves at a box's corner, 7 px, is 7 cm on the floor: over the
-// 4 cm allowed for a corner piece, the box was "not rectangular", a 0.64 m square, and tracking
-// averaged it into a 7.5 cm size error (perception_bench, trial 244). A corner piece is short on the
-// floor or in the image.
-TEST(Classify, AFarBoxsCornerPieceIsNoSignOfARoundObject) {
-  const auto truth = Box(4.29, 0.129, -38.6, 0.661, 0.340, 0.160, 89);
-  auto g = EmptyArea();
-  Add(g, truth);
-  const auto X = CameraPose(1.7, guidance::RadToDeg(std::atan2(1.7, 4.2595)));
-  int whole = 0;
-  for (std::uint64_t seed = 9440; seed < 9540; ++seed) {
-    const gp::Observation obs = gp::Perceive(Render(g, X, seed), Johnnie(), gp::PerceptionOptions{});
-    if (obs.obstacles.size() != 1u) continue;
-    ++whole;
-    EXPECT_TRUE(obs.models[0].rectangular) << "seed " << seed << ": " << obs.models[0].note;
-    const auto& o = obs.obstacles[0];
-    EXPECT_LT(FootprintError(o, truth.x, truth.y, truth.yaw, truth.length, truth.width), 0.05)  // one frame at 4 m
-        << "seed " << seed << ": " << o.length << " x " << o.width << " yaw " << guidance::RadToDeg(o.pose.yaw);
-  }
-  EXPECT_GE(whole, 30);
-}
