@@ -504,15 +504,11 @@ std::vector<ObjectModel> ClassifyObjects(const SceneAnalysis& scene, const Camer
       }
     }
     if (odd_max > o.corner_piece_m || odd_len > o.corner_share * total_len) rect = false;
-    // Measured against the group's longest piece: a corner's short piece (the contour bending into
-    // the next edge) carries a direction a few degrees off, which put the far end of its side 4 cm
-    // off its line and made a box at 1.6 m "not rectangular" in 3 of a trial's 6 frames.
     auto collinear = [&](const std::vector<FloorSeg>& g) {
       if (g.empty()) return true;
-      const FloorSeg& ref = *std::max_element(g.begin(), g.end(), [](const FloorSeg& a, const FloorSeg& b) { return a.len < b.len; });
-      const Eigen::Vector2d d = (ref.B - ref.A).normalized(), n(-d.y(), d.x());
+      const Eigen::Vector2d d = (g.front().B - g.front().A).normalized(), n(-d.y(), d.x());
       for (const auto& b : g)
-        if (std::abs(n.dot(b.A - ref.A)) > o.collinear_offset_m || std::abs(n.dot(b.B - ref.A)) > o.collinear_offset_m)
+        if (std::abs(n.dot(b.A - g.front().A)) > o.collinear_offset_m || std::abs(n.dot(b.B - g.front().A)) > o.collinear_offset_m)
           return false;
       return true;
     };
@@ -588,7 +584,7 @@ std::vector<ObjectModel> ClassifyObjects(const SceneAnalysis& scene, const Camer
       ob.height = vert_top > 0 ? vert_top : o.unknown_height_m;
       height_known = vert_top > 0;
       model.rectangular = false;
-      model.note = "not rectangular: base edges neither parallel nor orthogonal, or a side's pieces off one line";
+      model.note = "not rectangular: base edges neither parallel nor orthogonal";
       for (const auto& b : base)
         model.support.push_back({b.seg, {b.A.x(), b.A.y(), 0}, {b.B.x(), b.B.y(), 0}, EdgeUse::Kind::kBase});
       model.support.insert(model.support.end(), verticals.begin(), verticals.end());
