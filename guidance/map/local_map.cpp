@@ -310,7 +310,10 @@ MapUpdateStats LocalMap::Update(const MapObservation& obs) {
       }
     }
   }
+  // Observations taken as pieces of a settled staircase: they say nothing of other tracks in its place.
+  std::vector<bool> of_settled_stairs;
   for (const Obstacle& o : obs.obstacles) {
+    of_settled_stairs.push_back(false);
     // Nearest compatible, still unmatched track inside the gate.
     int best = -1;
     bool best_on_stairs = false;
@@ -370,6 +373,7 @@ MapUpdateStats LocalMap::Update(const MapObservation& obs) {
     }
     Obstacle& t = obstacles_[static_cast<size_t>(best)];
     TrackState& s = state_[static_cast<size_t>(best)];
+    of_settled_stairs.back() = t.cls == ObstacleClass::kStairs && s.full_views >= options_.settled_views;
     matched[static_cast<size_t>(best)] = true;
     s.misses = 0;
     ++stats.fused;
@@ -543,8 +547,14 @@ MapUpdateStats LocalMap::Update(const MapObservation& obs) {
       const bool held = std::any_of(obs.held_F.begin(), obs.held_F.end(), [&](const Polygon2& h) {
         return ConvexDistance(fp, h) <= options_.view_margin;
       });
+      // Its place not seen empty: this frame saw something overlapping it, taken for another track (a
+      // staircase's steps read as boxes had left its far half unmapped, and a foot was set on it,
+      // generated-johnnie-1003).
+      bool occupied = false;
+      for (size_t j = 0; j < obs.obstacles.size(); ++j)
+        occupied = occupied || (!of_settled_stairs[j] && ConvexDistance(fp, Footprint(obs.obstacles[j])) <= 0.0);
       if (in_view && seen_free) state_[i].misses = std::max(state_[i].misses + 1, options_.misses_to_remove);
-      else if (in_view && !settled_stairs && !barrier && !held) ++state_[i].misses;
+      else if (in_view && !settled_stairs && !barrier && !held && !occupied) ++state_[i].misses;
       if (state_[i].misses >= options_.misses_to_remove) {
         ++stats.removed;
         stats.removed_ids.push_back(obstacles_[i].id);

@@ -445,6 +445,31 @@ TEST(LocalMap, ATrackWhereSomethingUnexplainedIsSeenIsNotMissed) {
   EXPECT_THROW(map.Update(bad), std::invalid_argument);
 }
 
+// A track's place is not seen empty while something else is seen there: a staircase seen whole once,
+// then its steps read as boxes (no staircase's class, so another track) for more frames than removal
+// takes, stays, and so does the box beside it that the boxes overlap. A track with nothing seen at its
+// place goes (generated-johnnie-1003: the staircase removed so, its far half left unmapped, a foot
+// was set on it).
+TEST(LocalMap, ATrackOverlappedByWhatIsSeenIsNotMissed) {
+  MapOptions opt;
+  opt.misses_to_remove = 2;
+  LocalMap map(opt);
+  const Polygon2 visible = Rect(0.1, 4, -2, 2);
+  Obstacle lone = Obs(1.0, 1.5, 0.0, 0.01);
+  SeeOnce(map, {ThreeStepStairs(), lone}, visible);
+  ASSERT_EQ(map.obstacles().size(), 2u);
+  Obstacle steps_as_box = Obs(1.2, 0.0, 0.0, 0.01);  // the first two steps, 0.4 m of 1.2
+  ASSERT_GT(steps_as_box.height, map.options().low_height);
+  for (int i = 0; i < 10; ++i) SeeOnce(map, steps_as_box, visible);
+  ASSERT_EQ(map.obstacles().size(), 2u);  // the lone box, nothing seen at its place, is gone
+  EXPECT_EQ(map.obstacles()[0].cls, ObstacleClass::kStairs);
+  EXPECT_EQ(map.obstacles()[1].cls, ObstacleClass::kGoAround);
+  EXPECT_NEAR(map.obstacles()[1].pose.x, 1.2, 1e-12);
+  // The boxes no longer seen, the staircase's place in view and empty: it goes as any track does.
+  for (int i = 0; i < opt.misses_to_remove; ++i) SeeOnce(map, std::vector<Obstacle>{}, visible);
+  EXPECT_TRUE(map.obstacles().empty());
+}
+
 TEST(LocalMap, KeepsOutOfViewRemovesWhenSeenEmpty) {
   MapOptions opt;
   opt.misses_to_remove = 2;
