@@ -11,5 +11,5 @@ walkguide_warnings(sim_world)
 
 # The headless runner (CONTRACT.md section 3).
 add_executable(guidance-sim tool/guidance_sim.cpp tool/verbs.cpp tool/analyze.cpp tool/figures.cpp)
-target_link_libraries(guidance-sim PRIVATE sim::world sim::files sim_render guidance::perception opencv_imgcodecs Threads::Threads)
+target_link_libraries(guidance-sim PRIVATE sim::world sim::files sim_render guidance::perception server::handler opencv_imgcodecs Threads::Threads)
 walkguide_warnings(guidance-sim)

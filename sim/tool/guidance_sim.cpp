@@ -17,6 +17,7 @@ int Usage(const char* why) {
   std::fprintf(stderr,
                "usage:\n"
                "  guidance-sim run SCENARIO.json [--seed N] [--out RESULT.json] [--max-steps N] [--quiet] [--walker guidance|nominal]\n"
+               "                   [--trace TRACE.jsonl]\n"
                "  guidance-sim batch SCENARIO.json... [--seeds A..B] [--jobs N] [--shard I/N] [--out RESULTS.jsonl] [--walker ...]\n"
                "  guidance-sim render SCENARIO.json [--step K] [--seed N] [--out DIR]\n"
                "  guidance-sim analyze --camera CAMERA.json --left L.png [--right R.png] [--robot MODEL] [--out OBJECTS.json] [--debug DIR]\n"

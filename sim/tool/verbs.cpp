@@ -1,5 +1,6 @@
 #include "sim/tool/verbs.h"
 
+#include "server/protocol.h"
 #include "sim/files/files.h"
 #include "sim/generate.h"
 #include "sim/render/render.h"
@@ -51,22 +52,30 @@ std::optional<Loadedrun> LoadRun(const std::string& path, std::string* error) {
   return Loadedrun{std::move(*s.value), std::move(*r.value)};
 }
 
-// Runs one scenario to its end. progress: one human line per step to stderr.
-RunResult RunOne(const Scenario& scenario, const guidance::RobotModel& robot, const SourceFactory& factory, bool progress) {
+// Runs one scenario to its end. progress: one human line per step to stderr. trace: the stream's
+// `state` message at each step's first frame and at the end, one JSON line each.
+RunResult RunOne(const Scenario& scenario, const guidance::RobotModel& robot, const SourceFactory& factory, bool progress,
+                 std::ostream* trace = nullptr) {
   RunnerOptions o;
   o.images_in_snapshot = false;
   Runner runner(scenario, robot, o, factory);
   int last_step = -1;
+  const auto write = [&](const guidance::Snapshot& s) {
+    *trace << server::StateJson(s).dump(-1, ' ', false, json::error_handler_t::replace) << '\n';
+  };
   while (runner.Tick()) {
-    if (!progress) continue;
+    if (!progress && !trace) continue;
     const auto s = runner.Latest();
     if (s->step != last_step) {
       last_step = s->step;
+      if (trace) write(*s);
+      if (!progress) continue;
       std::fprintf(stderr, "step %3d  t=%6.2fs  %-8s stance=(%.3f, %.3f, %.1f deg)  plan=%s %s\n", s->step, s->t,
                    guidance::Name(s->mode), s->robot.stance_pose.x, s->robot.stance_pose.y,
                    guidance::RadToDeg(s->robot.stance_pose.yaw), s->plan.status.c_str(), s->plan.refusal.c_str());
     }
   }
+  if (trace && runner.Latest()) write(*runner.Latest());
   return runner.Result();
 }
 
@@ -77,7 +86,7 @@ bool AsExpected(const Scenario& s, const RunResult& r) {
 }  // namespace
 
 int Run(const std::vector<std::string>& in) {
-  const Args a = Args::Parse(in, {"--seed", "--out", "--max-steps", "--walker"}, {"--quiet"});
+  const Args a = Args::Parse(in, {"--seed", "--out", "--max-steps", "--walker", "--trace"}, {"--quiet"});
   if (!a.error.empty()) return Fail(a.error);
   if (a.positional.size() != 1) return Fail("run: expects exactly one SCENARIO.json");
   std::string error;
@@ -95,7 +104,13 @@ int Run(const std::vector<std::string>& in) {
   }
   const auto factory = sim::MakeSourceFactory(a.Get("--walker", "guidance"), &error, sim::kHeadlessBudgetNodes);
   if (!error.empty()) return Fail(error);
-  const RunResult r = RunOne(run->scenario, run->robot, factory, !a.Has("--quiet"));
+  std::ofstream trace;
+  if (a.Has("--trace")) {
+    trace.open(a.Get("--trace"), std::ios::binary);
+    if (!trace) return Fail(a.Get("--trace") + ": cannot write");
+  }
+  const RunResult r = RunOne(run->scenario, run->robot, factory, !a.Has("--quiet"), a.Has("--trace") ? &trace : nullptr);
+  if (a.Has("--trace") && !trace.flush()) return Fail(a.Get("--trace") + ": cannot write");
   const std::string text = ToJson(r).dump(2) + "\n";
   if (a.Has("--out")) {
     if (!WriteText(a.Get("--out"), text, &error)) return Fail(error);

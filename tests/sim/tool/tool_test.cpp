@@ -3,7 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -11,6 +13,7 @@
 #include <set>
 #include <sstream>
 #include <string>
+#include <vector>
 #include <sys/wait.h>
 
 namespace {
@@ -77,6 +80,36 @@ TEST(GuidanceSim, RunWritesACompleteResult) {
   EXPECT_EQ(j["footholds"].size(), j["steps"].get<size_t>());
   for (const char* k : {"collisions", "stops", "estimates", "approach", "timing_ms", "sim_time_s", "wall_time_s"})
     EXPECT_TRUE(j.contains(k)) << k;
+}
+
+// --trace: the stream's `state` message at every step's first frame and at the end, so a person can
+// replay what the map believed when a run went wrong.
+TEST(GuidanceSim, RunWritesATraceOfWhatTheGuidanceBelieved) {
+  const fs::path d = TempDir("trace");
+  const std::string run = "run " + Src("sim/scenarios/johnnie-barrier-box-stairs.json") + " --quiet --max-steps 5 ";
+  const Ran r = Tool(run + "--out " + (d / "r.json").string() + " --trace " + (d / "t.jsonl").string());
+  ASSERT_EQ(r.status, 0) << r.out;
+  const auto result = nlohmann::json::parse(Slurp(d / "r.json"));
+  std::vector<nlohmann::json> lines;
+  std::istringstream in(Slurp(d / "t.jsonl"));
+  for (std::string l; std::getline(in, l);) lines.push_back(nlohmann::json::parse(l));
+  ASSERT_EQ(lines.size(), result["steps"].get<size_t>() + 1);
+  for (size_t i = 0; i < lines.size(); ++i) {
+    EXPECT_EQ(lines[i]["type"], "state");
+    EXPECT_EQ(lines[i]["step"], static_cast<int>(i));
+  }
+  EXPECT_EQ(lines.back()["outcome"], result["outcome"]);
+  // By the last step the barrier is mapped where it truly is.
+  const auto& truth = lines.back()["truth"]["obstacles"];
+  const auto barrier = std::find_if(truth.begin(), truth.end(), [](const auto& o) { return o["id"] == "barrier"; });
+  ASSERT_NE(barrier, truth.end());
+  bool mapped = false;
+  for (const auto& o : lines.back()["map"]["obstacles"])
+    mapped = mapped || (o["class"] == "step_over" && std::abs(o["x"].get<double>() - (*barrier)["x"].get<double>()) < 0.05);
+  EXPECT_TRUE(mapped) << lines.back()["map"].dump();
+  const Ran bad = Tool(run + "--trace " + (d / "no-such-dir" / "t.jsonl").string());
+  EXPECT_EQ(bad.status, 2);
+  EXPECT_NE(bad.out.find("t.jsonl: cannot write"), std::string::npos) << bad.out;
 }
 
 TEST(GuidanceSim, ShardsTogetherAreTheWholeSweep) {
