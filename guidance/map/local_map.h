@@ -40,7 +40,8 @@ struct MapOptions {
   double unmeasured_sigma = 0.25;  // m
   // Removal: a track whose footprint lies inside the visible region (shrunk by view_margin) but which
   // no observation confirmed for misses_to_remove successive updates is removed; with its base centre
-  // inside the free region as well (seen obstacle-free floor) one miss is enough. More frames than one step's
+  // inside the free region as well (seen obstacle-free floor) one miss is enough. An update in which
+  // a view overlaps the track (taken for another track) is no miss: its place was not seen empty. More frames than one step's
   // steady phase holds (about 7): a dropout of perception over a step does not erase a staircase.
   int misses_to_remove = 8;
   double view_margin = 0.05;     // m, tolerance for the visible region's edge
