@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <stdexcept>
 
 namespace guidance {
@@ -82,6 +83,13 @@ bool Within(const Polygon2& inner, const Polygon2& outer, double margin) {
   return std::all_of(inner.begin(), inner.end(), [&](const Eigen::Vector2d& c) { return NearPolygon(outer, c, margin); });
 }
 
+// Some corner of the footprint lies more than margin beyond the staircase's top end, along its axis.
+bool BeyondTop(const Polygon2& footprint, const Obstacle& stairs, double margin) {
+  const Eigen::Vector2d u(std::cos(stairs.pose.yaw), std::sin(stairs.pose.yaw));
+  const double top = stairs.pose.p().dot(u) + 0.5 * stairs.length;
+  return std::any_of(footprint.begin(), footprint.end(), [&](const Eigen::Vector2d& c) { return c.dot(u) > top + margin; });
+}
+
 }  // namespace
 
 void LocalMap::ReplaceTrack(const Obstacle& view, Obstacle* track) const {
@@ -107,9 +115,12 @@ bool LocalMap::FuseStairs(const Obstacle& a, size_t k, Obstacle* track, TrackSta
   if (!agree) {
     // One odd view (a riser's top taken for the next riser's foot) does not change a settled profile;
     // views that keep disagreeing with it from the first riser on do replace it.
-    if (k != 0) return false;
+    // Never by a view of fewer steps: a staircase read whole with its upper risers missed had replaced
+    // a right three-step profile by one 0.81 m tread, and a foot met the second riser
+    // (generated-johnnie-2193).
+    if (k != 0 || na < nt) return false;
     ++s.disagreements;
-    if (!((s.full_views < options_.settled_views && na >= nt) || s.disagreements >= options_.settled_views)) return false;
+    if (!(s.full_views < options_.settled_views || s.disagreements >= options_.settled_views)) return false;
     ReplaceTrack(a, &t);
     s.full_views = 1, s.disagreements = 0;
     return true;
@@ -310,10 +321,11 @@ MapUpdateStats LocalMap::Update(const MapObservation& obs) {
       }
     }
   }
-  // Observations taken as pieces of a settled staircase: they say nothing of other tracks in its place.
-  std::vector<bool> of_settled_stairs;
+  // Observations taken as pieces of a settled staircase (that staircase): they say nothing of other
+  // tracks in its place.
+  std::vector<std::optional<Obstacle>> of_settled_stairs;
   for (const Obstacle& o : obs.obstacles) {
-    of_settled_stairs.push_back(false);
+    of_settled_stairs.emplace_back();
     // Nearest compatible, still unmatched track inside the gate.
     int best = -1;
     bool best_on_stairs = false;
@@ -373,7 +385,7 @@ MapUpdateStats LocalMap::Update(const MapObservation& obs) {
     }
     Obstacle& t = obstacles_[static_cast<size_t>(best)];
     TrackState& s = state_[static_cast<size_t>(best)];
-    of_settled_stairs.back() = t.cls == ObstacleClass::kStairs && s.full_views >= options_.settled_views;
+    if (t.cls == ObstacleClass::kStairs && s.full_views >= options_.settled_views) of_settled_stairs.back() = t;
     matched[static_cast<size_t>(best)] = true;
     s.misses = 0;
     ++stats.fused;
@@ -549,10 +561,13 @@ MapUpdateStats LocalMap::Update(const MapObservation& obs) {
       });
       // Its place not seen empty: this frame saw something overlapping it, taken for another track (a
       // staircase's steps read as boxes had left its far half unmapped, and a foot was set on it,
-      // generated-johnnie-1003).
+      // generated-johnnie-1003). A view of a settled staircase does so only for a track reaching beyond
+      // its top: one on it is a misread view of it, one beyond may be the steps its profile lacks (the
+      // whole staircase's outline seen as a box, dropped so, had left its third step unmapped, 2048).
       bool occupied = false;
       for (size_t j = 0; j < obs.obstacles.size(); ++j)
-        occupied = occupied || (!of_settled_stairs[j] && ConvexDistance(fp, Footprint(obs.obstacles[j])) <= 0.0);
+        occupied = occupied || (ConvexDistance(fp, Footprint(obs.obstacles[j])) <= 0.0 &&
+                                (!of_settled_stairs[j] || BeyondTop(fp, *of_settled_stairs[j], options_.view_margin)));
       if (in_view && seen_free) state_[i].misses = std::max(state_[i].misses + 1, options_.misses_to_remove);
       else if (in_view && !settled_stairs && !barrier && !held && !occupied) ++state_[i].misses;
       if (state_[i].misses >= options_.misses_to_remove) {

@@ -27,7 +27,8 @@ struct MapOptions {
   // saw when the two lie within this plus gate_sigmas times their position uncertainty (m), and their
   // yaws within face_yaw_gate plus gate_sigmas times their yaw uncertainty.
   // Staircases: the steps of two full views agree in depth and rise within face_gate plus gate_sigmas
-  // times their size uncertainty; settled_views successive disagreeing views replace the profile.
+  // times their size uncertainty; settled_views successive disagreeing views replace the profile, views
+  // of fewer steps never (their upper risers may be missed).
   double face_gate = 0.05;       // m
   double face_yaw_gate = 0.05;   // rad
   // face_gate for a staircase's riser: its partial views show any of its edges where a riser is expected
@@ -41,7 +42,8 @@ struct MapOptions {
   // Removal: a track whose footprint lies inside the visible region (shrunk by view_margin) but which
   // no observation confirmed for misses_to_remove successive updates is removed; with its base centre
   // inside the free region as well (seen obstacle-free floor) one miss is enough. An update in which
-  // a view overlaps the track (taken for another track) is no miss: its place was not seen empty. More frames than one step's
+  // a view overlaps the track (taken for another track) is no miss: its place was not seen empty; a
+  // settled staircase's views count so only for tracks reaching beyond its top. More frames than one step's
   // steady phase holds (about 7): a dropout of perception over a step does not erase a staircase.
   int misses_to_remove = 8;
   double view_margin = 0.05;     // m, tolerance for the visible region's edge

@@ -719,6 +719,46 @@ TEST(LocalMap, AStaircaseProfileFollowsTheViewsThatAgree) {
   EXPECT_NEAR(map.obstacles()[0].steps[1].depth, 0.18, 1e-9);
 }
 
+// A view of fewer steps never replaces a settled profile, however often it disagrees: a staircase read
+// whole with its upper risers missed had replaced a right three-step profile by one 0.81 m tread, and a
+// foot met the second riser (generated-johnnie-2193).
+TEST(LocalMap, AStaircaseIsNeverCutShortByViewsOfFewerSteps) {
+  LocalMap map;
+  const Polygon2 visible = Rect(0.1, 4, -1.5, 1.5);
+  Settle(map, ThreeStepStairs(), visible);
+  Obstacle one = ThreeStepStairs();
+  one.steps = {{0.81, 0.06}};
+  one.length = 0.81, one.height = 0.06, one.pose.x = 1.0 + 0.405;
+  for (int i = 0; i < 3 * map.options().settled_views; ++i) SeeOnce(map, one, visible);
+  ASSERT_EQ(map.obstacles().size(), 1u);
+  const Obstacle& t = map.obstacles()[0];
+  ASSERT_EQ(t.steps.size(), 3u);
+  EXPECT_NEAR(t.length, 1.2, 1e-9);
+  EXPECT_NEAR(t.height, 0.18, 1e-9);
+}
+
+// While a settled staircase is seen, a track reaching beyond its top stays: the whole staircase's
+// outline seen as a box, taller and longer than the profile, may be the steps the profile lacks (dropped
+// by misses, it had left a third step unmapped under a foot, generated-johnnie-2048). One on the
+// staircase goes (TreadsSeenWhereAPhantomStandsOnAStaircaseAreTheStaircases).
+TEST(LocalMap, ATrackBeyondASettledStaircasesTopStaysWhileTheStaircaseIsSeen) {
+  MapOptions opt;
+  opt.misses_to_remove = 2;
+  LocalMap map(opt);
+  const Polygon2 visible = Rect(0.1, 4, -1.5, 1.5);
+  Obstacle outline = Obs(1.8, 0.0, 0.0, 0.01);  // from the first riser (1.0) to 2.6, the staircase ends at 2.2
+  outline.length = 1.6, outline.width = 1.0, outline.height = 0.25;
+  SeeOnce(map, {ThreeStepStairs(), outline}, visible);
+  ASSERT_EQ(map.obstacles().size(), 2u);
+  for (int i = 0; i < 10; ++i) SeeOnce(map, ThreeStepStairs(), visible);
+  ASSERT_EQ(map.obstacles().size(), 2u);
+  EXPECT_NEAR(map.obstacles()[1].length, 1.6, 1e-9);
+  // Nothing seen any more: it goes as any track does (the settled staircase only when seen as floor).
+  for (int i = 0; i < opt.misses_to_remove; ++i) SeeOnce(map, std::vector<Obstacle>{}, visible);
+  ASSERT_EQ(map.obstacles().size(), 1u);
+  EXPECT_EQ(map.obstacles()[0].cls, ObstacleClass::kStairs);
+}
+
 // The feet are where they are: a riser mapped a little under a sole moves clear of it, the tread a sole
 // stands on is as high as the sole; a contradiction beyond max_fit, or a sole beside the staircase,
 // changes nothing. (A tread mapped 5 mm higher than the foot on it had stopped a robot on the stairs:
