@@ -22,7 +22,8 @@ std::string ClassifyOptions::Validate() const {
   if (!(min_rise_m > 0 && min_depth_m > 0)) return "min_rise_m, min_depth_m: must be > 0";
   if (!(max_length_m > 0 && max_height_m > 0)) return "max_length_m, max_height_m: must be > 0";
   if (!(min_base_length_m >= 0)) return "min_base_length_m: must be >= 0";
-  if (!(corner_piece_m >= 0) || !(corner_share >= 0 && corner_share < 1)) return "corner_piece_m, corner_share: must be >= 0 (share < 1)";
+  if (!(corner_piece_m >= 0) || !(corner_piece_px >= 0) || !(corner_share >= 0 && corner_share < 1))
+    return "corner_piece_m, corner_piece_px, corner_share: must be >= 0 (share < 1)";
   if (!(unseen_depth_m >= 0)) return "unseen_depth_m: must be >= 0";
   if (!(unseen_gap_m > 0)) return "unseen_gap_m: must be > 0";
   if (!(unknown_height_m > 0)) return "unknown_height_m: must be > 0";
@@ -489,7 +490,8 @@ std::vector<ObjectModel> ClassifyObjects(const SceneAnalysis& scene, const Camer
     const Eigen::Vector2d d1 = (longest->B - longest->A).normalized();
     std::vector<FloorSeg> g1, g2;
     bool rect = true;
-    double odd_len = 0, odd_max = 0;  // base pieces neither parallel nor orthogonal
+    double odd_len = 0;  // base pieces neither parallel nor orthogonal
+    bool odd_long = false;  // one of them longer than a corner piece, on the floor and in the image
     for (const auto& b : base) {
       if (b.len < o.min_base_length_m) continue;
       const Eigen::Vector2d db = (b.B - b.A) / b.len;
@@ -500,15 +502,19 @@ std::vector<ObjectModel> ClassifyObjects(const SceneAnalysis& scene, const Camer
         g2.push_back(b);
       } else {
         odd_len += b.len;
-        odd_max = std::max(odd_max, b.len);
+        odd_long = odd_long || (b.len > o.corner_piece_m && S[b.seg].Length() > o.corner_piece_px);
       }
     }
-    if (odd_max > o.corner_piece_m || odd_len > o.corner_share * total_len) rect = false;
+    if (odd_long || odd_len > o.corner_share * total_len) rect = false;
+    // Measured against the group's longest piece: a corner's short piece (the contour bending into
+    // the next edge) carries a direction a few degrees off, which put the far end of its side 4 cm
+    // off its line and made a box at 1.6 m "not rectangular" in 3 of a trial's 6 frames.
     auto collinear = [&](const std::vector<FloorSeg>& g) {
       if (g.empty()) return true;
-      const Eigen::Vector2d d = (g.front().B - g.front().A).normalized(), n(-d.y(), d.x());
+      const FloorSeg& ref = *std::max_element(g.begin(), g.end(), [](const FloorSeg& a, const FloorSeg& b) { return a.len < b.len; });
+      const Eigen::Vector2d d = (ref.B - ref.A).normalized(), n(-d.y(), d.x());
       for (const auto& b : g)
-        if (std::abs(n.dot(b.A - g.front().A)) > o.collinear_offset_m || std::abs(n.dot(b.B - g.front().A)) > o.collinear_offset_m)
+        if (std::abs(n.dot(b.A - ref.A)) > o.collinear_offset_m || std::abs(n.dot(b.B - ref.A)) > o.collinear_offset_m)
           return false;
       return true;
     };
@@ -584,7 +590,7 @@ std::vector<ObjectModel> ClassifyObjects(const SceneAnalysis& scene, const Camer
       ob.height = vert_top > 0 ? vert_top : o.unknown_height_m;
       height_known = vert_top > 0;
       model.rectangular = false;
-      model.note = "not rectangular: base edges neither parallel nor orthogonal";
+      model.note = "not rectangular: base edges neither parallel nor orthogonal, or a side's pieces off one line";
       for (const auto& b : base)
         model.support.push_back({b.seg, {b.A.x(), b.A.y(), 0}, {b.B.x(), b.B.y(), 0}, EdgeUse::Kind::kBase});
       model.support.insert(model.support.end(), verticals.begin(), verticals.end());

@@ -38,9 +38,11 @@ struct ClassifyOptions {
   double max_length_m = 3.0;         // larger reconstructions are rejected
   double max_height_m = 2.5;
   double min_base_length_m = 0.02;   // shorter base pieces carry no orientation
-  // A base piece at an odd angle this short, with all such pieces together at most corner_share of the
-  // base, is a corner cut off by the edge detector (a chamfer), not a sign of a round object.
+  // A base piece at an odd angle this short (on the floor, or in the image: a chamfer of a few pixels
+  // is 7 cm on the floor at 4 m), with all such pieces together at most corner_share of the base, is a
+  // corner cut off by the edge detector, not a sign of a round object.
   double corner_piece_m = 0.04;
+  double corner_piece_px = 8.0;
   double corner_share = 0.1;
   // Depth assumed behind a face whose top is not seen of an object cut by the image's edge: at least as
   // deep as the seen side is wide, up to this; a thin sliver would let the map take the floor just

@@ -69,8 +69,10 @@ struct PlannerOptions {
   // only) looks for a sequence ending with both feet on that tread, in at most climb_max_nodes of the
   // call's max_nodes. It is taken when the goal search, cut by the budget or the deadline, reaches no
   // target: that search's partial sequences, ranked by a bound blind to treads, had set both feet at the
-  // front of a tread from which no step reaches the next. 0 nodes: off.
-  double climb_max_yaw = 0.15;
+  // front of a tread from which no step reaches the next. At 0.15 rad a stance foot turned 8.6 deg
+  // (a zigzag of turning steps before the first riser) left only the goal search, which shuffled there
+  // until it stood blocked. 0 nodes: off.
+  double climb_max_yaw = 0.3;
   long climb_max_nodes = 1500;
   std::string Validate() const;
 };
