@@ -503,6 +503,29 @@ TEST(Classify, ABarrierSeenEdgeOnFromCloseAboveGivesNoWrongHeight) {
   EXPECT_GE(seen, 3);
 }
 
+namespace {
+// A box seen from ground_m (floor distance the camera's tilt aims at) in the frames of noise seeds
+// [seed0, seed0 + n): each frame that finds one obstacle must read it as a rectangle with its footprint
+// within footprint_m; returns how many did find one.
+int CheckRectangularViews(const sim::SimObstacle& truth, double ground_m, std::uint64_t seed0, int n, double footprint_m) {
+  auto g = EmptyArea();
+  Add(g, truth);
+  const auto X = CameraPose(1.7, guidance::RadToDeg(std::atan2(1.7, ground_m)));
+  int whole = 0;
+  for (std::uint64_t seed = seed0; seed < seed0 + static_cast<std::uint64_t>(n); ++seed) {
+    const gp::Observation obs = gp::Perceive(Render(g, X, seed), Johnnie(), gp::PerceptionOptions{});
+    if (obs.obstacles.size() != 1u) continue;
+    ++whole;
+    const auto& o = obs.obstacles[0];
+    EXPECT_TRUE(obs.models[0].rectangular) << "seed " << seed << ": " << obs.models[0].note;
+    EXPECT_LT(FootprintError(o, truth.x, truth.y, truth.yaw, truth.length, truth.width), footprint_m)
+        << "seed " << seed << ": " << o.length << " x " << o.width << " yaw " << guidance::RadToDeg(o.pose.yaw);
+    EXPECT_NEAR(o.height, truth.height, 0.01) << "seed " << seed;
+  }
+  return whole;
+}
+}  // namespace
+
 // A box side whose contour bends into the corner is split there into a long piece and a few
 // centimetres at a slightly different angle. The side's pieces were measured against the first one's
 // line, so the long piece's far end lay 4 cm off it: the box was "not rectangular", a square bound
@@ -511,22 +534,7 @@ TEST(Classify, ABarrierSeenEdgeOnFromCloseAboveGivesNoWrongHeight) {
 // each a partly seen object, and 82 of the 150 with the camera tilted 0.007 deg more: not this test's
 // concern, noted in docs/results.md.)
 TEST(Classify, ABoxSideSplitAtItsCornerIsStillOneSide) {
-  const auto truth = Box(1.928, -0.143, 54.1, 0.597, 0.454, 0.215, 117);
-  auto g = EmptyArea();
-  Add(g, truth);
-  const auto X = CameraPose(1.7, guidance::RadToDeg(std::atan2(1.7, 1.9295)));
-  int whole = 0;
-  for (std::uint64_t seed = 8250; seed < 8400; ++seed) {
-    const gp::Observation obs = gp::Perceive(Render(g, X, seed), Johnnie(), gp::PerceptionOptions{});
-    if (obs.obstacles.size() != 1u) continue;
-    ++whole;
-    const auto& o = obs.obstacles[0];
-    EXPECT_TRUE(obs.models[0].rectangular) << "seed " << seed << ": " << obs.models[0].note;
-    EXPECT_LT(FootprintError(o, truth.x, truth.y, truth.yaw, truth.length, truth.width), 0.01)
-        << "seed " << seed << ": " << o.length << " x " << o.width << " yaw " << guidance::RadToDeg(o.pose.yaw);
-    EXPECT_NEAR(o.height, truth.height, 0.01) << "seed " << seed;
-  }
-  EXPECT_GE(whole, 120);
+  EXPECT_GE(CheckRectangularViews(Box(1.928, -0.143, 54.1, 0.597, 0.454, 0.215, 117), 1.9295, 8250, 150, 0.01), 120);
 }
 
 // At 4 m a chamfer the edge detector leaves at a box's corner, 7 px, is 7 cm on the floor: over the
@@ -534,19 +542,6 @@ TEST(Classify, ABoxSideSplitAtItsCornerIsStillOneSide) {
 // averaged it into a 7.5 cm size error (perception_bench, trial 244). A corner piece is short on the
 // floor or in the image.
 TEST(Classify, AFarBoxsCornerPieceIsNoSignOfARoundObject) {
-  const auto truth = Box(4.29, 0.129, -38.6, 0.661, 0.340, 0.160, 89);
-  auto g = EmptyArea();
-  Add(g, truth);
-  const auto X = CameraPose(1.7, guidance::RadToDeg(std::atan2(1.7, 4.2595)));
-  int whole = 0;
-  for (std::uint64_t seed = 9440; seed < 9540; ++seed) {
-    const gp::Observation obs = gp::Perceive(Render(g, X, seed), Johnnie(), gp::PerceptionOptions{});
-    if (obs.obstacles.size() != 1u) continue;
-    ++whole;
-    EXPECT_TRUE(obs.models[0].rectangular) << "seed " << seed << ": " << obs.models[0].note;
-    const auto& o = obs.obstacles[0];
-    EXPECT_LT(FootprintError(o, truth.x, truth.y, truth.yaw, truth.length, truth.width), 0.05)  // one frame at 4 m
-        << "seed " << seed << ": " << o.length << " x " << o.width << " yaw " << guidance::RadToDeg(o.pose.yaw);
-  }
-  EXPECT_GE(whole, 30);
+  // 5 cm: one frame at 4 m.
+  EXPECT_GE(CheckRectangularViews(Box(4.29, 0.129, -38.6, 0.661, 0.340, 0.160, 89), 4.2595, 9440, 100, 0.05), 30);
 }
