@@ -520,6 +520,8 @@ MapUpdateStats LocalMap::Update(const MapObservation& obs) {
   for (size_t i = 0; i < obstacles_.size(); ++i)
     if (obstacles_[i].cls == ObstacleClass::kStairs && state_[i].full_views >= options_.settled_views)
       settled.push_back({Footprint(obstacles_[i]), obstacles_[i].z + obstacles_[i].height});
+  std::vector<Polygon2> view_footprints;
+  for (const Obstacle& o : obs.obstacles) view_footprints.push_back(Footprint(o));
   for (size_t i = 0; i < obstacles_.size(); ++i) {
     // Another track centred on a settled staircase is a misread view of it, since objects do not stand
     // inside one another: a partly seen go-around piece (its first riser taken for a wall's face from
@@ -566,7 +568,7 @@ MapUpdateStats LocalMap::Update(const MapObservation& obs) {
       // whole staircase's outline seen as a box, dropped so, had left its third step unmapped, 2048).
       bool occupied = false;
       for (size_t j = 0; j < obs.obstacles.size(); ++j)
-        occupied = occupied || (ConvexDistance(fp, Footprint(obs.obstacles[j])) <= 0.0 &&
+        occupied = occupied || (ConvexDistance(fp, view_footprints[j]) <= 0.0 &&
                                 (!of_settled_stairs[j] || BeyondTop(fp, *of_settled_stairs[j], options_.view_margin)));
       if (in_view && seen_free) state_[i].misses = std::max(state_[i].misses + 1, options_.misses_to_remove);
       else if (in_view && !settled_stairs && !barrier && !held && !occupied) ++state_[i].misses;
